@@ -1,0 +1,48 @@
+"""`sdac-train`: train SDAC on a robot from the command line (what train_node does
+with `collector: local`, without ROS)."""
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+from sim_bridge.paths import config_dir
+
+__all__ = ['main']
+
+
+def main(argv: list[str] | None = None) -> int:
+    from sdac_ros.training import TrainConfig, Trainer, format_progress
+
+    p = argparse.ArgumentParser(prog='sdac-train', description=__doc__.splitlines()[0])
+    p.add_argument('--config', default=str(config_dir() / 'train.yaml'),
+                   help='training YAML (default: config/train.yaml)')
+    p.add_argument('--robot'), p.add_argument('--preset', choices=['fast', 'paper'])
+    p.add_argument('--run-dir', dest='run_dir'), p.add_argument('--seed', type=int)
+    p.add_argument('--total-steps', dest='total_steps', type=int)
+    p.add_argument('--num-envs', dest='num_envs', type=int)
+    p.add_argument('--device'), p.add_argument('--eval-every', dest='eval_every', type=int)
+    p.add_argument('--no-resume', dest='resume', action='store_false', default=None)
+    args = vars(p.parse_args(argv))
+    path = args.pop('config')
+    if args.get('robot') and not args.get('run_dir'):
+        args['run_dir'] = f"runs/{args['robot']}"
+    logging.basicConfig(level=logging.INFO, format='%(levelname)s %(name)s: %(message)s')
+    cfg = TrainConfig.from_yaml(path, **args)
+    trainer = Trainer(cfg)
+    print(f'sdac-train: {cfg.robot}, preset {cfg.preset}, {cfg.num_envs} envs, '
+          f'{cfg.total_steps:,d} steps -> {cfg.run_dir} (resumed at {trainer.steps:,d})',
+          flush=True)
+    try:
+        for row in trainer.iterate():
+            print(format_progress(row), flush=True)
+    except KeyboardInterrupt:
+        print('interrupted: the last checkpoint (episode boundary) is kept; rerun to resume')
+        return 130
+    finally:
+        trainer.close()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

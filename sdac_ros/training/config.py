@@ -1,0 +1,86 @@
+"""`TrainConfig`: everything a training run needs besides the SDAC hyperparameters
+(which live in `sdac_ros.agent.SDACConfig`, selected by `preset` plus `sdac` overrides)."""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+__all__ = ['TrainConfig']
+
+
+@dataclass
+class TrainConfig:
+    """One training run. Every field can be set from YAML (`config/train.yaml`)."""
+
+    robot: str = 'mini_cheetah'
+    """Robot name (a file in config/robots/) or a path to a robot YAML file."""
+    preset: str = 'fast'
+    """SDAC hyperparameter preset: 'fast' (this machine) or 'paper' (supplement Table 4)."""
+    sdac: dict[str, Any] = field(default_factory=dict)
+    """Overrides of single SDACConfig fields on top of the preset, e.g. {'critic_epochs': 5}."""
+    task: dict[str, Any] = field(default_factory=dict)
+    """Overrides of TaskConfig fields, e.g. {'trajectory_generator': False}."""
+    num_envs: int = 16
+    """Robots simulated in lockstep in-process (one MuJoCo fleet)."""
+    num_threads: int = 2
+    """Native threads for batched MuJoCo stepping and torch (both cores here)."""
+    total_steps: int = 2_000_000
+    """Environment steps (summed over the fleet) to train for."""
+    run_dir: str = 'runs/mini_cheetah'
+    """Folder for checkpoint.safetensors, progress.csv, eval.csv and policy exports."""
+    seed: int = 0
+    """Seed of the agent, the environment episodes and the evaluation."""
+    device: str = 'auto'
+    """'auto' (CUDA when present), 'cpu' or 'cuda'."""
+    eval_every: int = 100_000
+    """Run the evaluation every this many environment steps (0: never)."""
+    eval_episodes: int = 20
+    """Episodes (500 steps each, run in parallel) per evaluation."""
+    checkpoint_every: int = 1
+    """Write the checkpoint every this many episode rounds (checkpoints are taken at
+    episode boundaries, where the fleet's state is fully given by the seed)."""
+    resume: bool = True
+    """Resume from run_dir/checkpoint.safetensors when it exists."""
+    collector: str = 'local'
+    """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
+    tensorboard: bool = False
+    """Also write TensorBoard scalars to run_dir/tb when torch.utils.tensorboard works."""
+
+    def __post_init__(self) -> None:
+        if self.num_envs < 1:
+            raise ValueError(f'num_envs must be >= 1, got {self.num_envs}')
+        if self.num_threads < 1:
+            raise ValueError(f'num_threads must be >= 1, got {self.num_threads}')
+        if self.total_steps < 0:
+            raise ValueError(f'total_steps must be >= 0, got {self.total_steps}')
+        if self.preset not in ('fast', 'paper'):
+            raise ValueError(f"preset must be 'fast' or 'paper', got {self.preset!r}")
+        if self.collector not in ('local', 'topic'):
+            raise ValueError(f"collector must be 'local' or 'topic', got {self.collector!r}")
+        if self.device not in ('auto', 'cpu', 'cuda') and not self.device.startswith('cuda:'):
+            raise ValueError(f"device must be 'auto', 'cpu' or 'cuda[:i]', got {self.device!r}")
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any], source: str = 'config') -> 'TrainConfig':
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - names)
+        if unknown:
+            raise KeyError(f'{source}: unknown training field(s) {unknown}; known: {sorted(names)}')
+        return cls(**values)
+
+    @classmethod
+    def from_yaml(cls, path: str | Path, **overrides: Any) -> 'TrainConfig':
+        path = Path(path)
+        with open(path) as f:
+            values = yaml.safe_load(f) or {}
+        if not isinstance(values, dict):
+            raise ValueError(f'{path}: expected a mapping of training fields')
+        values.update({k: v for k, v in overrides.items() if v is not None})
+        return cls.from_dict(values, source=str(path))
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)

@@ -1,0 +1,135 @@
+"""Evaluation: run a policy for a fixed set of seeded episodes and print one table.
+
+`sdac-eval --robot mini_cheetah [--policy PATH]` — 20 episodes of 500 steps, commands
+drawn from the robot's training ranges with a fixed seed. The same function is what
+`train_node` / the trainer run periodically.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+__all__ = ['EvalResult', 'evaluate', 'format_table', 'main']
+
+
+@dataclass
+class EvalResult:
+    """Aggregates over all evaluated episodes (per-step rates, per-episode returns)."""
+
+    episodes: int
+    steps: int
+    mean_return: float           # mean over episodes of the undiscounted reward sum
+    rms_vx: float                # RMS of v_x − v_x^cmd over all steps before a fall, m/s
+    rms_wz: float                # RMS of ω_z − ω_z^cmd, rad/s
+    cost_rates: list[float]      # per-step rate of each cost, averaged over all steps
+    cost_limits: list[float]     # per-step limits (d_k·(1 − γ))
+    cost_names: list[str]
+    fall_rate: float             # fraction of episodes that ended fallen
+
+    @property
+    def limits_met(self) -> bool:
+        return all(r <= lim for r, lim in zip(self.cost_rates, self.cost_limits))
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d['limits_met'] = self.limits_met
+        return d
+
+
+def evaluate(act: Callable[[np.ndarray], np.ndarray], robot: str = 'mini_cheetah',
+             episodes: int = 20, steps: int = 500, seed: int = 12345,
+             task_overrides: dict | None = None, num_threads: int = 1) -> EvalResult:
+    """Run `act` (obs (N, obs_dim) → actions (N, act_dim), deterministic) on `episodes`
+    robots in parallel for `steps` control steps each."""
+    from sdac_ros.task import LocomotionEnv, TaskConfig
+
+    task_cfg = TaskConfig(**{**(task_overrides or {}), 'episode_length': steps})
+    env = LocomotionEnv(robot=robot, num_envs=episodes, config=task_cfg, seed=seed,
+                        num_threads=num_threads)
+    try:
+        obs = env.reset(seed=seed)
+        ret = np.zeros(episodes)
+        cost_sum = np.zeros((episodes, env.num_costs))
+        err_vx, err_wz, n_err = 0.0, 0.0, 0
+        fallen = np.zeros(episodes, dtype=bool)
+        for _ in range(steps):
+            cmd = env.commands.copy()                      # (N, 3) vx, vy, wz of this episode
+            res = env.step(act(obs))
+            ret += res.reward
+            cost_sum += res.costs
+            state = env.last_state                         # state after the step (before reset)
+            alive = ~(fallen | res.info['fallen'])
+            err_vx += float(np.sum((state.base_lin_vel[alive, 0] - cmd[alive, 0]) ** 2))
+            err_wz += float(np.sum((state.base_ang_vel[alive, 2] - cmd[alive, 2]) ** 2))
+            n_err += int(alive.sum())
+            fallen |= res.info['fallen']
+            obs = res.obs
+        n_err = max(n_err, 1)
+        return EvalResult(
+            episodes=episodes, steps=steps, mean_return=float(ret.mean()),
+            rms_vx=float(np.sqrt(err_vx / n_err)), rms_wz=float(np.sqrt(err_wz / n_err)),
+            cost_rates=[float(x) for x in cost_sum.mean(axis=0) / steps],
+            cost_limits=[float(x) for x in env.cost_limits],
+            cost_names=list(env.cost_names), fall_rate=float(fallen.mean()))
+    finally:
+        env.close()
+
+
+def format_table(res: EvalResult, title: str = '') -> str:
+    """The evaluation table, as printed by sdac-eval and written into policy cards."""
+    lines = []
+    if title:
+        lines.append(title)
+    lines.append(f'| metric | value | limit | ok |')
+    lines.append(f'|---|---|---|---|')
+    lines.append(f'| episodes × steps | {res.episodes} × {res.steps} | | |')
+    lines.append(f'| mean return | {res.mean_return:.2f} | | |')
+    lines.append(f'| RMS v_x − v_x^cmd (m/s) | {res.rms_vx:.3f} | 0.25 | '
+                 f'{"yes" if res.rms_vx < 0.25 else "no"} |')
+    lines.append(f'| RMS ω_z − ω_z^cmd (rad/s) | {res.rms_wz:.3f} | | |')
+    for name, rate, lim in zip(res.cost_names, res.cost_rates, res.cost_limits):
+        lines.append(f'| cost rate {name} | {rate:.4f} | {lim:.3f} | '
+                     f'{"yes" if rate <= lim else "no"} |')
+    lines.append(f'| fall rate | {res.fall_rate:.3f} | 0 | {"yes" if res.fall_rate == 0 else "no"} |')
+    lines.append(f'| every cost limit holds | {"yes" if res.limits_met else "no"} | | |')
+    return '\n'.join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from sdac_ros.agent import Policy
+    from sim_bridge.paths import policies_dir
+
+    p = argparse.ArgumentParser(prog='sdac-eval', description=__doc__.splitlines()[0])
+    p.add_argument('--robot', default='mini_cheetah')
+    p.add_argument('--policy', default=None,
+                   help='policy or checkpoint .safetensors (default: policies/<robot>.safetensors)')
+    p.add_argument('--episodes', type=int, default=20)
+    p.add_argument('--steps', type=int, default=500)
+    p.add_argument('--seed', type=int, default=12345)
+    p.add_argument('--json', default=None, help='also write the result as JSON here')
+    args = p.parse_args(argv)
+    from sim_bridge.robot import load_robot
+    spec = load_robot(args.robot)
+    path = Path(args.policy) if args.policy else policies_dir() / f'{spec.name}.safetensors'
+    if not path.is_file():
+        print(f'sdac-eval: no policy at {path}', file=sys.stderr)
+        return 2
+    policy = Policy.from_file(path)
+    task_overrides = policy.metadata.get('task', {}) if hasattr(policy, 'metadata') else {}
+    res = evaluate(lambda o: policy.act(o, deterministic=True), robot=args.robot,
+                   episodes=args.episodes, steps=args.steps, seed=args.seed,
+                   task_overrides=task_overrides)
+    print(format_table(res, f'{spec.name}: {path}'))
+    if args.json:
+        import json
+        Path(args.json).write_text(json.dumps(res.to_dict(), indent=2))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

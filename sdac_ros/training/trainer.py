@@ -1,0 +1,274 @@
+"""The training loop: SDAC agent + locomotion fleet (or transitions from ROS actors),
+periodic evaluation, CSV log and atomic checkpoints with exact resume.
+
+Exact resume: the fleet runs its episodes in lockstep (500 steps, no early termination),
+so at an episode boundary the whole environment state is a function of the round seed.
+Checkpoints are taken there; a resumed run re-seeds the next round exactly as the
+uninterrupted run would, and the agent's checkpoint restores networks, optimisers,
+normaliser, replay and RNG states.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import logging
+import math
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+import torch
+
+from sdac_ros.training.config import TrainConfig
+
+__all__ = ['Trainer', 'build_sdac_config']
+
+log = logging.getLogger('sdac_ros.training')
+
+CHECKPOINT = 'checkpoint.safetensors'
+
+
+def build_sdac_config(cfg: TrainConfig, num_costs_limits=None):
+    """SDACConfig = preset (config/sdac.yaml or built-in) + `cfg.sdac` overrides + seed/device."""
+    from sdac_ros.agent import SDACConfig
+
+    base = SDACConfig.preset(cfg.preset)
+    values = {**base.to_dict(), **cfg.sdac, 'seed': cfg.seed, 'device': cfg.device}
+    if num_costs_limits is not None and 'cost_limits' not in cfg.sdac:
+        values['cost_limits'] = list(num_costs_limits)
+    return SDACConfig.from_dict(values)
+
+
+class CsvLog:
+    """Append-only CSV log; the header is fixed by the first row written."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self._fields: list[str] | None = None
+        if path.is_file():
+            with open(path) as f:
+                header = f.readline().strip()
+            self._fields = header.split(',') if header else None
+
+    def write(self, row: dict[str, Any]) -> None:
+        flat = {k: v for k, v in row.items() if isinstance(v, (int, float, str, bool))}
+        new = self._fields is None
+        if new:
+            self._fields = list(flat)
+        with open(self.path, 'a', newline='') as f:
+            w = csv.DictWriter(f, fieldnames=self._fields, extrasaction='ignore')
+            if new:
+                w.writeheader()
+            w.writerow(flat)
+
+
+class Trainer:
+    """Owns the agent, the environment (local collector) and the run folder."""
+
+    def __init__(self, cfg: TrainConfig, collector: str | None = None,
+                 num_streams: int | None = None):
+        from sdac_ros.agent import SDAC
+        from sdac_ros.task import LocomotionEnv, TaskConfig, observation_dim
+        from sim_bridge.robot import load_robot
+
+        self.cfg = cfg = replace(cfg, collector=collector or cfg.collector)
+        torch.set_num_threads(cfg.num_threads)
+        self.spec = load_robot(cfg.robot)
+        self.task_cfg = TaskConfig(**cfg.task)
+        self.run_dir = Path(cfg.run_dir)
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self.env = None
+        if cfg.collector == 'local':
+            self.env = LocomotionEnv(robot=cfg.robot, num_envs=cfg.num_envs,
+                                     config=self.task_cfg, seed=cfg.seed,
+                                     num_threads=cfg.num_threads)
+            obs_dim, act_dim, num_costs = self.env.obs_dim, self.env.act_dim, self.env.num_costs
+            limits = self.env.cost_limits
+            streams = cfg.num_envs
+        else:
+            obs_dim, act_dim = observation_dim(self.spec), self.spec.n_joints
+            num_costs, limits = 3, self.task_cfg.cost_limits
+            streams = num_streams or 16
+        self.sdac_cfg = build_sdac_config(cfg, limits)
+        self.steps = 0              # environment steps collected (all envs / actors)
+        self.updates = 0
+        self.rounds = 0             # episode rounds completed (local collector)
+        self.steps_since_update = 0
+        self.elapsed = 0.0          # training wall time, carried across resumes (s)
+        self.history: list[dict] = []   # evaluation results
+        self._actor_streams: dict[int, int] = {}
+        ckpt = self.run_dir / CHECKPOINT
+        if cfg.resume and ckpt.is_file():
+            self.agent = SDAC.load(ckpt, device=cfg.device)
+            self._restore_trainer_state(SDAC.read_metadata(ckpt).get('trainer', '{}'))
+            log.info('resumed from %s at %d steps', ckpt, self.steps)
+        else:
+            self.agent = SDAC(obs_dim, act_dim, num_costs, self.sdac_cfg, num_streams=streams,
+                              device=cfg.device)
+        self.logger = CsvLog(self.run_dir / 'progress.csv')
+        self.eval_log = CsvLog(self.run_dir / 'eval.csv')
+        self._tb = None
+        if cfg.tensorboard:
+            try:
+                from torch.utils.tensorboard import SummaryWriter
+                self._tb = SummaryWriter(str(self.run_dir / 'tb'))
+            except Exception as exc:  # tensorboard not installed
+                log.warning('TensorBoard disabled: %s', exc)
+
+    # ------------------------------------------------------------------ state
+    def _trainer_state(self) -> str:
+        return json.dumps({'steps': self.steps, 'updates': self.updates, 'rounds': self.rounds,
+                           'steps_since_update': self.steps_since_update,
+                           'elapsed': self.elapsed, 'history': self.history,
+                           'actor_streams': {str(k): v for k, v in self._actor_streams.items()},
+                           'train_config': self.cfg.to_dict()})
+
+    def _restore_trainer_state(self, text: str) -> None:
+        s = json.loads(text)
+        self.steps, self.updates = int(s['steps']), int(s['updates'])
+        self.rounds, self.steps_since_update = int(s['rounds']), int(s['steps_since_update'])
+        self.elapsed, self.history = float(s['elapsed']), list(s['history'])
+        self._actor_streams = {int(k): int(v) for k, v in s.get('actor_streams', {}).items()}
+
+    def save_checkpoint(self) -> Path:
+        """Atomic: the previous checkpoint stays loadable until the new one is complete."""
+        path = self.run_dir / CHECKPOINT
+        self.agent.save(path, metadata={'trainer': self._trainer_state()})
+        return path
+
+    def policy_bytes(self) -> bytes:
+        from sdac_ros.agent import Policy
+        return Policy.from_tensors(self.agent.export_policy(),
+                                   metadata=self.policy_metadata()).to_bytes()
+
+    def policy_metadata(self) -> dict[str, Any]:
+        return {'robot': self.spec.name, 'preset': self.cfg.preset, 'steps': self.steps,
+                'task': self.cfg.task, 'seed': self.cfg.seed}
+
+    # ------------------------------------------------------------- collection
+    @property
+    def round_seed(self) -> int:
+        # one seed per episode round, a pure function of (seed, round)
+        return int(np.random.SeedSequence([self.cfg.seed, self.rounds]).generate_state(1)[0])
+
+    def _act(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self.steps < self.sdac_cfg.random_start_steps:
+            # uniform exploration: μ(a|s) = 2^−A on [−1, 1]^A
+            rng = np.random.default_rng([self.cfg.seed, self.steps])
+            a = rng.uniform(-1.0, 1.0, size=(obs.shape[0], self.env.act_dim))
+            return a, np.full(obs.shape[0], -self.env.act_dim * math.log(2.0))
+        return self.agent.act(obs)
+
+    def iterate(self) -> Iterator[dict[str, Any]]:
+        """Collect with the local fleet and update; yields the stats of every update."""
+        if self.env is None:
+            raise RuntimeError("iterate() needs collector='local'")
+        env, n = self.env, self.cfg.num_envs
+        ids = np.arange(n)
+        ep_len = self.task_cfg.episode_length
+        while self.steps < self.cfg.total_steps:
+            t_round = time.perf_counter()
+            obs = env.reset(seed=self.round_seed)
+            ep_reward = np.zeros(n)
+            ep_costs = np.zeros((n, env.num_costs))
+            ep_fallen = np.zeros(n, dtype=bool)
+            pending: list[dict[str, Any]] = []
+            for _ in range(ep_len):
+                a, mu_logp = self._act(obs)
+                res = env.step(a)
+                self.agent.observe(ids, obs, a, mu_logp, res.reward, res.costs,
+                                   res.terminated, res.truncated, res.final_obs)
+                ep_reward += res.reward
+                ep_costs += res.costs
+                ep_fallen |= res.info['fallen']
+                obs = res.obs
+                self.steps += n
+                self.steps_since_update += n
+                if (self.steps_since_update >= self.sdac_cfg.update_every
+                        and self.steps >= self.sdac_cfg.random_start_steps):
+                    self.steps_since_update = 0
+                    stats = self.agent.update()
+                    self.updates += 1
+                    pending.append(stats)
+            self.rounds += 1
+            self.elapsed += time.perf_counter() - t_round
+            row = {'steps': self.steps, 'updates': self.updates, 'rounds': self.rounds,
+                   'time': round(self.elapsed, 1),
+                   'reward_per_step': float(ep_reward.mean() / ep_len),
+                   'fall_rate': float(ep_fallen.mean())}
+            for name, rate in zip(env.cost_names, ep_costs.mean(axis=0) / ep_len):
+                row[f'cost_{name}'] = float(rate)
+            if pending:
+                last = pending[-1]
+                row.update({k: v for k, v in last.items() if isinstance(v, (int, float))})
+            row['eval'] = None
+            if self.cfg.eval_every and (self.steps // self.cfg.eval_every
+                                        > (self.steps - n * ep_len) // self.cfg.eval_every):
+                row['eval'] = self.run_evaluation()
+            self.logger.write(row)
+            if self._tb is not None:
+                for k, v in row.items():
+                    if isinstance(v, (int, float)):
+                        self._tb.add_scalar(k, v, self.steps)
+            if self.rounds % self.cfg.checkpoint_every == 0:
+                self.save_checkpoint()
+            row['cost_limits'] = list(env.cost_limits)
+            row['cost_names'] = list(env.cost_names)
+            row['time_left'] = self.time_left()
+            yield row
+        self.save_checkpoint()
+
+    def time_left(self) -> float:
+        if self.steps == 0:
+            return float('nan')
+        return self.elapsed / self.steps * max(self.cfg.total_steps - self.steps, 0)
+
+    def run_evaluation(self) -> dict[str, Any]:
+        from sdac_ros.training.evaluate import evaluate
+
+        t0 = time.perf_counter()
+        res = evaluate(lambda o: self.agent.act(o, deterministic=True)[0], robot=self.cfg.robot,
+                       episodes=self.cfg.eval_episodes, seed=12345, task_overrides=self.cfg.task,
+                       num_threads=self.cfg.num_threads)
+        d = res.to_dict()
+        d.update(steps=self.steps, time=round(self.elapsed, 1), eval_seconds=time.perf_counter() - t0)
+        self.history.append(d)
+        flat = {k: v for k, v in d.items() if not isinstance(v, list)}
+        for name, rate in zip(res.cost_names, res.cost_rates):
+            flat[f'cost_{name}'] = rate
+        self.eval_log.write(flat)
+        return d
+
+    # ------------------------------------------------------ topic collector
+    def ingest(self, actor_id: int, arrays: dict[str, np.ndarray]) -> None:
+        """Transitions of one actor (a contiguous chunk of its trajectory)."""
+        stream = self._actor_streams.get(actor_id)
+        if stream is None:
+            if len(self._actor_streams) >= self.agent.num_streams:
+                raise ValueError(f'too many actors: {self.agent.num_streams} streams in use')
+            stream = self._actor_streams[actor_id] = len(self._actor_streams)
+        self.agent.add_segment(stream, arrays)
+        n = int(np.asarray(arrays['reward']).shape[0])
+        self.steps += n
+        self.steps_since_update += n
+
+    def maybe_update(self) -> dict[str, Any] | None:
+        if (self.steps_since_update < self.sdac_cfg.update_every
+                or self.steps < min(self.sdac_cfg.random_start_steps, self.sdac_cfg.batch_size)):
+            return None
+        t0 = time.perf_counter()
+        self.steps_since_update = 0
+        stats = self.agent.update()
+        self.updates += 1
+        self.elapsed += time.perf_counter() - t0
+        stats = {**stats, 'steps': self.steps, 'updates': self.updates}
+        self.logger.write(stats)
+        return stats
+
+    def close(self) -> None:
+        if self.env is not None:
+            self.env.close()
+        if self._tb is not None:
+            self._tb.close()
