@@ -12,9 +12,10 @@
 <mujoco model="mini_cheetah">
   <compiler angle="radian" autolimits="true"/>
   <!-- 2 ms physics; Newton solver with elliptic friction cones and a raised impratio keeps
-       the stance feet from slipping -->
-  <option timestep="0.002" solver="Newton" cone="elliptic" impratio="5" iterations="30"
-          ls_iterations="10" integrator="Euler"/>
+       the stance feet from slipping. Keep MuJoCo's default solver iteration counts: fewer
+       line-search iterations (e.g. 10) leave the elliptic-cone friction unconverged and the
+       stance feet creep by centimetres per second. -->
+  <option timestep="0.002" solver="Newton" cone="elliptic" impratio="5" integrator="Euler"/>
 
   <visual>
     <global offwidth="640" offheight="480"/>
@@ -60,7 +61,8 @@
 
     <body name="base" pos="0 0 0.40">
       <freejoint name="base_free"/>
-      <camera name="track" mode="trackcom" pos="0.6 -1.4 0.45" xyaxes="0.92 0.39 0 -0.12 0.29 0.95"/>
+      <camera name="track" mode="trackcom" pos="0.6 -1.4 0.45"
+              xyaxes="0.92 0.39 0 -0.12 0.29 0.95"/>
       <light name="spot" mode="trackcom" pos="0 0 2" dir="0 0 -1" diffuse="0.4 0.4 0.4"/>
       <site name="imu" pos="0 0 0"/>
       <!-- body: 3.3 kg, principal inertia about the base axes -->

@@ -1,0 +1,210 @@
+"""TD(λ) target distribution (supplement Algorithm 1), vectorised over segments and signals.
+
+Shapes: B segments × L steps, S signals (reward + K costs), A next-state atoms per sample
+(the atoms of both critics pooled), M' target atoms.
+
+Per step, backwards over t = L−1 … 0 (0-based; the paper's T … 1):
+1. one-step target  Ẑ¹_t = r_t + (1 − term_t)·γ·Z(s_{t+1}, a'),  weight 1 − λ;
+2. mix with (Ẑ^tot_t, w_tot), sort the atoms, accumulate the weights into a CDF, read off
+   M' quantiles at τ_j = (j + 0.5)/M'  →  Ẑ^proj_t;
+3. Ẑ^tot_{t−1} = r_{t−1} + (1 − term_{t−1})·γ·Ẑ^proj_t,
+   w_tot ← λ·ρ_t·(1 − done_{t−1})·(1 − λ + w_tot).
+Bootstrapping is cut only at a true termination; the trace is cut at any episode end
+(terminated or truncated), since the next stored step starts a new episode. On truncation
+the one-step target bootstraps from the stored final next state. The loop runs over time only.
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+__all__ = ['target_taus', 'td_lambda_targets', 'td_lambda_returns',
+           'td_lambda_targets_reference', 'td_lambda_returns_reference']
+
+
+def target_taus(n: int, dtype: torch.dtype = torch.float32,
+                device: torch.device | str | None = None) -> torch.Tensor:
+    """Quantile levels τ_j = (j + 0.5)/n, shape (n,)."""
+    return (torch.arange(n, dtype=dtype, device=device) + 0.5) / n
+
+
+def _check(rewards: torch.Tensor, next_values: torch.Tensor, rho: torch.Tensor,
+           terminated: torch.Tensor, done: torch.Tensor, gamma: float, lam: float,
+           atoms: bool) -> None:
+    if rewards.dim() != 3:
+        raise ValueError(f'rewards must be (B, L, S), got shape {tuple(rewards.shape)}')
+    b, l, s = rewards.shape
+    want = (b, l, s, next_values.shape[-1]) if atoms else (b, l, s)
+    if tuple(next_values.shape) != want:
+        name = 'next_atoms' if atoms else 'next_values'
+        raise ValueError(f'{name} must have shape {want} (B, L, S{", A" if atoms else ""}), '
+                         f'got {tuple(next_values.shape)}')
+    for name, x in (('rho', rho), ('terminated', terminated), ('done', done)):
+        if tuple(x.shape) != (b, l):
+            raise ValueError(f'{name} must have shape {(b, l)} (B, L), got {tuple(x.shape)}')
+    if not 0.0 < gamma <= 1.0:
+        raise ValueError(f'gamma must be in (0, 1], got {gamma}')
+    if not 0.0 <= lam <= 1.0:
+        raise ValueError(f'lambda must be in [0, 1], got {lam}')
+
+
+def td_lambda_targets(rewards: torch.Tensor, next_atoms: torch.Tensor, rho: torch.Tensor,
+                      terminated: torch.Tensor, done: torch.Tensor, gamma: float, lam: float,
+                      n_target_atoms: int | None = None) -> torch.Tensor:
+    """TD(λ) target distributions for every step of every segment and signal.
+
+    Args:
+        rewards: (B, L, S) per-step signals (reward, costs).
+        next_atoms: (B, L, S, A) atoms of Z(s_{t+1}, a' ~ π), both critics pooled.
+        rho: (B, L) ρ_t = π(a_t|s_t)/μ(a_t|s_t), already clipped.
+        terminated: (B, L) true failure at step t (no bootstrap).
+        done: (B, L) any episode end at step t (terminated or truncated): cuts the trace.
+        gamma, lam: discount γ and trace decay λ.
+        n_target_atoms: M' (default A).
+    Returns:
+        (B, L, S, M') sorted target atoms Ẑ^proj_t.
+    """
+    _check(rewards, next_atoms, rho, terminated, done, gamma, lam, atoms=True)
+    b, l, s, a1 = next_atoms.shape
+    m_out = a1 if n_target_atoms is None else int(n_target_atoms)
+    dt, dev = next_atoms.dtype, next_atoms.device
+    rewards = rewards.to(dt)
+    keep = (1.0 - terminated.to(dt)) * gamma                    # (B, L) γ(1 − term_t)
+    trace = 1.0 - done.to(dt)                                    # (B, L) 1 − done_t
+    rho = rho.to(dt)
+    # one-step targets of all steps at once: Ẑ¹_t = r_t + γ(1 − term_t)Z'   (B, L, S, A)
+    z1_all = rewards.unsqueeze(-1) + keep[:, :, None, None] * next_atoms
+    taus = target_taus(m_out, dt, dev).expand(b, s, m_out).contiguous()   # (B, S, M')
+    w1_atom = (1.0 - lam) / a1                                   # weight of each Ẑ¹ atom
+    out = torch.empty(b, l, s, m_out, dtype=dt, device=dev)
+    z_tot = z1_all[:, l - 1]                                     # Ẑ^tot_T = Ẑ¹_T
+    w_tot = torch.full((b,), lam, dtype=dt, device=dev)          # w_tot = λ
+    for t in range(l - 1, -1, -1):
+        z1 = z1_all[:, t]                                        # (B, S, A)
+        a2 = z_tot.shape[-1]
+        total = (1.0 - lam) + w_tot                              # (B,) mixture mass
+        # λ = 1 with a cut trace leaves no mass: fall back to the one-step target
+        empty = total <= 0.0
+        w1 = torch.where(empty, torch.ones_like(w_tot) / a1, torch.full_like(w_tot, w1_atom))
+        total = torch.where(empty, torch.ones_like(total), total)
+        # combined atoms and their weights                       (B, S, A + A2)
+        atoms = torch.cat([z1, z_tot], dim=-1)
+        weights = torch.cat([w1[:, None, None].expand(b, s, a1),
+                             (w_tot / a2)[:, None, None].expand(b, s, a2)], dim=-1)
+        # sort the atoms, CDF from the accumulated weights
+        sorted_atoms, order = torch.sort(atoms, dim=-1)
+        cdf = torch.cumsum(torch.gather(weights, -1, order), dim=-1) / total[:, None, None]
+        # quantile τ_j: the first atom whose CDF reaches τ_j
+        idx = torch.searchsorted(cdf, taus).clamp_max_(a1 + a2 - 1)
+        z_proj = torch.gather(sorted_atoms, -1, idx)             # (B, S, M')
+        out[:, t] = z_proj
+        if t > 0:
+            # Ẑ^tot_{t−1} = r_{t−1} + γ(1 − term_{t−1})Ẑ^proj_t
+            z_tot = rewards[:, t - 1].unsqueeze(-1) + keep[:, t - 1, None, None] * z_proj
+            # w_tot ← λ ρ_t (1 − done_{t−1})(1 − λ + w_tot)
+            w_tot = lam * rho[:, t] * trace[:, t - 1] * ((1.0 - lam) + w_tot)
+    return out
+
+
+def td_lambda_returns(rewards: torch.Tensor, next_values: torch.Tensor, rho: torch.Tensor,
+                      terminated: torch.Tensor, done: torch.Tensor, gamma: float,
+                      lam: float) -> torch.Tensor:
+    """Expected-value version (the mean of Algorithm 1's mixture): the ρ-weighted λ-return.
+
+    next_values: (B, L, S) Q(s_{t+1}, a'). Returns (B, L, S).
+    G_t = mix(Ĝ¹_t, 1 − λ; Ĝ^tot_t, w_tot), with the same recursions as Algorithm 1.
+    """
+    _check(rewards, next_values, rho, terminated, done, gamma, lam, atoms=False)
+    b, l, s = rewards.shape
+    dt = next_values.dtype
+    rewards = rewards.to(dt)
+    keep = (1.0 - terminated.to(dt)) * gamma
+    trace = 1.0 - done.to(dt)
+    rho = rho.to(dt)
+    g1_all = rewards + keep[:, :, None] * next_values            # one-step returns (B, L, S)
+    out = torch.empty_like(g1_all)
+    g_tot = g1_all[:, l - 1]
+    w_tot = torch.full((b,), lam, dtype=dt, device=next_values.device)
+    for t in range(l - 1, -1, -1):
+        total = (1.0 - lam) + w_tot
+        empty = total <= 0.0
+        w1 = torch.where(empty, torch.ones_like(w_tot), torch.full_like(w_tot, 1.0 - lam))
+        total = torch.where(empty, torch.ones_like(total), total)
+        # weighted mean of the mixture
+        g = (w1[:, None] * g1_all[:, t] + w_tot[:, None] * g_tot) / total[:, None]
+        out[:, t] = g
+        if t > 0:
+            g_tot = rewards[:, t - 1] + keep[:, t - 1, None] * g
+            w_tot = lam * rho[:, t] * trace[:, t - 1] * ((1.0 - lam) + w_tot)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Literal references (slow; tests only)
+# --------------------------------------------------------------------------------------------
+def td_lambda_targets_reference(rewards, next_atoms, rho, terminated, done, gamma: float,
+                                lam: float, n_target_atoms: int | None = None) -> np.ndarray:
+    """Algorithm 1 written out per segment, per signal and per atom (float64 numpy)."""
+    r = np.asarray(rewards, dtype=np.float64)
+    z = np.asarray(next_atoms, dtype=np.float64)
+    rho = np.asarray(rho, dtype=np.float64)
+    term = np.asarray(terminated, dtype=bool)
+    done = np.asarray(done, dtype=bool)
+    b, l, s, a1 = z.shape
+    m_out = a1 if n_target_atoms is None else int(n_target_atoms)
+    out = np.zeros((b, l, s, m_out))
+    for i in range(b):
+        for k in range(s):
+            def one_step(t: int) -> list[float]:
+                return [r[i, t, k] + (0.0 if term[i, t] else gamma) * x for x in z[i, t, k]]
+            z_tot = one_step(l - 1)
+            w_tot = lam
+            for t in range(l - 1, -1, -1):
+                z1 = one_step(t)
+                w1 = 1.0 - lam
+                if w1 + w_tot <= 0.0:
+                    w1 = 1.0
+                pairs = [(x, w1 / len(z1)) for x in z1] + [(x, w_tot / len(z_tot)) for x in z_tot]
+                pairs.sort(key=lambda p: p[0])
+                total = w1 + w_tot
+                cdf = np.cumsum([p[1] for p in pairs]) / total
+                proj = []
+                for j in range(m_out):
+                    tau = (j + 0.5) / m_out
+                    n = 0
+                    while n < len(pairs) - 1 and cdf[n] < tau:
+                        n += 1
+                    proj.append(pairs[n][0])
+                out[i, t, k] = proj
+                if t > 0:
+                    z_tot = [r[i, t - 1, k] + (0.0 if term[i, t - 1] else gamma) * x
+                             for x in proj]
+                    w_tot = lam * rho[i, t] * (0.0 if done[i, t - 1] else 1.0) * (1 - lam + w_tot)
+    return out
+
+
+def td_lambda_returns_reference(rewards, next_values, rho, terminated, done, gamma: float,
+                                lam: float) -> np.ndarray:
+    """ρ-weighted λ-return written out per segment and signal (float64 numpy)."""
+    r = np.asarray(rewards, dtype=np.float64)
+    q = np.asarray(next_values, dtype=np.float64)
+    rho = np.asarray(rho, dtype=np.float64)
+    term = np.asarray(terminated, dtype=bool)
+    done = np.asarray(done, dtype=bool)
+    b, l, s = r.shape
+    out = np.zeros((b, l, s))
+    for i in range(b):
+        for k in range(s):
+            g_tot = r[i, l - 1, k] + (0.0 if term[i, l - 1] else gamma) * q[i, l - 1, k]
+            w_tot = lam
+            for t in range(l - 1, -1, -1):
+                g1 = r[i, t, k] + (0.0 if term[i, t] else gamma) * q[i, t, k]
+                w1 = 1.0 - lam
+                if w1 + w_tot <= 0.0:
+                    w1 = 1.0
+                g = (w1 * g1 + w_tot * g_tot) / (w1 + w_tot)
+                out[i, t, k] = g
+                if t > 0:
+                    g_tot = r[i, t - 1, k] + (0.0 if term[i, t - 1] else gamma) * g
+                    w_tot = lam * rho[i, t] * (0.0 if done[i, t - 1] else 1.0) * (1 - lam + w_tot)
+    return out

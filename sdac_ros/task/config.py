@@ -1,0 +1,74 @@
+"""Configuration of the locomotion task (supplement section B, eq. 19-20).
+
+Robot-specific numbers (joint limits, gains, gait phase offsets, thresholds b and 15°,
+command ranges) are data in `config/robots/<name>.yaml` (`sim_bridge.robot.RobotSpec`);
+this dataclass only holds what is the same for every robot.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ['TaskConfig', 'COST_NAMES']
+
+#: names of the K = 3 cost signals of eq. 20, in this order
+COST_NAMES: tuple[str, ...] = ('tilt', 'com_height', 'contact_timing')
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """Task settings shared by every robot; the defaults are the paper's."""
+
+    episode_length: int = 500
+    """Control steps per episode (50 Hz → 10 s); the episode then ends as `truncated`."""
+
+    gait_frequency: float = 10.0
+    """f in φ_i(t) = φ_i0 + f·t, rad/s (central phases, eq. 19 context)."""
+
+    action_filter: float = 0.25
+    """β of the first-order action filter a_f ← (1 − β)·a_f + β·a (0.25 → 0.75/0.25)."""
+
+    reward_scale: float = -0.1
+    """Overall factor of eq. 20: R = scale·(lin + ang + power_weight·power)."""
+
+    lin_vel_weight: float = 1.0
+    """Weight of ‖v_xy − v_xy^cmd‖² inside the bracket of eq. 20 (paper: 1)."""
+
+    ang_vel_weight: float = 1.0
+    """Weight of (ω_z − ω_z^cmd)² inside the bracket of eq. 20 (paper: 1)."""
+
+    power_weight: float = 1e-3
+    """Weight of the power term Σ_i |τ_i·q̇_i| (W) inside the bracket of eq. 20."""
+
+    cost_limits: tuple[float, float, float] = (0.025, 0.025, 0.4)
+    """Per-step cost-rate limits d_k·(1 − γ) for (tilt, com_height, contact_timing)."""
+
+    use_trajectory_generator: bool = False
+    """Add a reference foot lift in phase with the gait clock to q_ref (off = paper)."""
+
+    foot_lift_height: float = 0.05
+    """Peak reference foot lift of the trajectory generator, m (used only when it is on)."""
+
+    resample_commands: bool = True
+    """Draw a new command per episode from the robot's command ranges; else `fixed_command`."""
+
+    fixed_command: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    """(v_x m/s, v_y m/s, ω_z rad/s) used for every episode when resample_commands is off."""
+
+    observation_noise_std: float = 0.0
+    """Std of additive Gaussian noise on every observation entry (0 = off, the paper)."""
+
+    def __post_init__(self) -> None:
+        if self.episode_length < 1:
+            raise ValueError(f'episode_length must be >= 1, got {self.episode_length}')
+        if not 0.0 < self.action_filter <= 1.0:
+            raise ValueError(f'action_filter must be in (0, 1], got {self.action_filter}')
+        if len(self.cost_limits) != len(COST_NAMES):
+            raise ValueError(f'cost_limits needs {len(COST_NAMES)} values, '
+                             f'got {len(self.cost_limits)}')
+        if len(self.fixed_command) != 3:
+            raise ValueError(f'fixed_command needs 3 values, got {len(self.fixed_command)}')
+        if self.foot_lift_height < 0.0:
+            raise ValueError(f'foot_lift_height must be >= 0, got {self.foot_lift_height}')
+        if self.observation_noise_std < 0.0:
+            raise ValueError('observation_noise_std must be >= 0, '
+                             f'got {self.observation_noise_std}')

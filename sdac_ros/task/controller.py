@@ -1,0 +1,250 @@
+"""The per-robot half of the locomotion task: gait clock, action filter, history, observation.
+
+Shared by training (`LocomotionEnv`) and the ROS policy_node, which builds `RobotState`s from
+messages; it therefore knows nothing of the simulator. Call order per control step:
+
+    obs = ctrl.observation(state_t, command, t)        # remembers q_t, q̇_t
+    q_target = ctrl.action_to_target(policy(obs), t)   # filter, q_ref, clip; records history
+
+The history entry written by `action_to_target` at step t is (q*_t − q_t, q̇_t, q*_t), with
+(q_t, q̇_t) from the state of the preceding `observation` call, so the observation at t + 1
+holds steps t and t − 1.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from sdac_ros.envs.base import check_actions
+from sdac_ros.task.config import TaskConfig
+from sdac_ros.task.gait import central_phases, swing_profile
+from sdac_ros.task.observation import (HISTORY_STEPS, gravity_and_norm, observation_dim,
+                                       observation_layout)
+from sim_bridge.state import RobotState
+
+__all__ = ['LocomotionController', 'foot_lift_offsets']
+
+
+def foot_lift_offsets(spec, height: float, iterations: int = 50) -> np.ndarray:
+    """Joint offsets that lift each foot by `height` m, (n_legs, n) rad (trajectory generator).
+
+    Inverse kinematics at the standing pose (base level at init_height, joints at q_ref): for
+    foot site i, Gauss-Newton steps δq = pinv(J_i)·(p_goal − p_i) move the site to its standing
+    position + (0, 0, h), J_i the (3, n) world-frame position Jacobian w.r.t. the actuated
+    joints. Joints that do not move foot i have zero columns and stay put, so the offset lives
+    on leg i only (for a 3-joint leg: thigh and knee). Uses MuJoCo on the robot's MJCF.
+    """
+    import mujoco  # only needed when the trajectory generator is on
+
+    mj = mujoco.MjModel.from_xml_path(str(spec.model_path))
+    data = mujoco.MjData(mj)
+    free = [j for j in range(mj.njnt) if mj.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE][0]
+    a = mj.jnt_qposadr[free]
+    joint_ids = [mj.joint(name).id for name in spec.joint_names]
+    qadr, dofs = mj.jnt_qposadr[joint_ids], mj.jnt_dofadr[joint_ids]
+    lower = np.asarray(spec.q_lower, dtype=np.float64)
+    upper = np.asarray(spec.q_upper, dtype=np.float64)
+
+    def place(q: np.ndarray) -> None:
+        data.qpos[a:a + 7] = [0.0, 0.0, spec.init_height, 1.0, 0.0, 0.0, 0.0]
+        data.qpos[qadr] = q
+        mujoco.mj_kinematics(mj, data)
+        mujoco.mj_comPos(mj, data)
+
+    q_ref = np.asarray(spec.default_q, dtype=np.float64)
+    offsets = np.zeros((spec.n_legs, spec.n_joints))
+    jacp = np.zeros((3, mj.nv))
+    for i, site in enumerate(spec.foot_sites):
+        sid = mj.site(site).id
+        place(q_ref)
+        goal = data.site_xpos[sid] + np.array([0.0, 0.0, height])   # lifted foot, world, m
+        q = q_ref.copy()
+        for _ in range(iterations):
+            place(q)
+            err = goal - data.site_xpos[sid]
+            if np.linalg.norm(err) < 1e-6:
+                break
+            mujoco.mj_jacSite(mj, data, jacp, None, sid)
+            # Gauss-Newton step δq = pinv(J)·e, kept inside the joint limits
+            q = np.clip(q + np.linalg.pinv(jacp[:, dofs]) @ err, lower, upper)
+        offsets[i] = q - q_ref
+    # round-off of joints that do not move the foot → exactly 0
+    offsets[np.abs(offsets) < 1e-9] = 0.0
+    return offsets
+
+
+class LocomotionController:
+    """Gait clock, action filter and observation history for `num` robots of one kind."""
+
+    def __init__(self, spec, num: int = 1, config: TaskConfig | None = None) -> None:
+        if num < 1:
+            raise ValueError(f'num must be >= 1, got {num}')
+        self.spec = spec
+        self.num = int(num)
+        self.config = config if config is not None else TaskConfig()
+        self.n_joints, self.n_legs = int(spec.n_joints), int(spec.n_legs)
+        self.obs_dim = observation_dim(self.n_joints, self.n_legs)
+        self.layout = observation_layout(self.n_joints, self.n_legs)
+        self.q_lower = np.asarray(spec.q_lower, dtype=np.float64)     # (n,) rad
+        self.q_upper = np.asarray(spec.q_upper, dtype=np.float64)     # (n,) rad
+        self.q_ref = np.asarray(spec.default_q, dtype=np.float64)     # (n,) rad, standing pose
+        self.q_span = self.q_upper - self.q_lower                     # (n,) rad
+        self.phase_offsets = np.asarray(spec.gait_phase_offsets, dtype=np.float64)  # (n_legs,)
+        if self.phase_offsets.shape != (self.n_legs,):
+            raise ValueError(f'gait_phase_offsets must have {self.n_legs} values, '
+                             f'got {self.phase_offsets.shape}')
+        #: (n_legs, n) trajectory-generator joint offsets for a full foot lift, or None (off)
+        self.tg_offsets = (foot_lift_offsets(spec, self.config.foot_lift_height)
+                           if self.config.use_trajectory_generator else None)
+        n = self.n_joints
+        self._a_f = np.zeros((self.num, n))                           # filtered action a_f
+        # history: [err, q̇, q*] × [newest, older] × n; reshape(num, 6n) = observation order
+        self._hist = np.zeros((self.num, 3, HISTORY_STEPS, n))
+        self._last_q = np.zeros((self.num, n))                        # q of the last obs, rad
+        self._last_qd = np.zeros((self.num, n))                       # q̇ of the last obs
+        self._buf = np.zeros((self.num, self.obs_dim))                # observation work array
+        lo = self.layout
+        self._s_cmd_v = lo['command_lin_vel'].start
+        self._s_cmd_w = lo['command_ang_vel'].start + 2
+        self._s_grav = lo['gravity']
+        self._s_lin, self._s_ang = lo['base_lin_vel'], lo['base_ang_vel']
+        self._s_q, self._s_qd = lo['joint_pos'], lo['joint_vel']
+        ph = lo['phase']
+        self._s_cos = slice(ph.start, ph.stop, 2)
+        self._s_sin = slice(ph.start + 1, ph.stop, 2)
+        self._s_hist = slice(lo['hist_joint_err'].start, self.obs_dim)
+
+    # ------------------------------------------------------------------ state handling
+    def reset(self, idx=None) -> None:
+        """Zero the action filter, the history and the remembered state of robots `idx`."""
+        rows = slice(None) if idx is None else idx
+        self._a_f[rows] = 0.0
+        self._hist[rows] = 0.0
+        self._last_q[rows] = 0.0
+        self._last_qd[rows] = 0.0
+
+    def _rows(self, idx, m: int, what: str):
+        """Row selector for `idx` and a check that the batch has the matching size."""
+        if idx is None:
+            if m != self.num:
+                raise ValueError(f'{what} has {m} robots, the controller {self.num}')
+            return slice(None)
+        rows = np.asarray(idx)
+        if rows.dtype == bool:
+            rows = np.flatnonzero(rows)
+        if rows.shape != (m,):
+            raise ValueError(f'{what} has {m} robots but idx selects {rows.shape}')
+        return rows
+
+    @staticmethod
+    def _times(t, m: int) -> np.ndarray:
+        """t as a (m,) float64 array (a scalar is broadcast)."""
+        t = np.asarray(t, dtype=np.float64)
+        if t.ndim == 0:
+            return np.full(m, float(t))
+        if t.shape != (m,):
+            raise ValueError(f't must be a scalar or have shape ({m},), got {t.shape}')
+        return t
+
+    # ------------------------------------------------------------------ gait clock
+    def phases(self, t) -> np.ndarray:
+        """Central phases φ_i(t) = φ_i0 + f·t, (N, n_legs) rad; t (N,) s since reset."""
+        t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        return central_phases(t, self.phase_offsets, self.config.gait_frequency)
+
+    def reference_pose(self, t) -> np.ndarray:
+        """q_ref(t), (N, n) rad: the standing pose, plus the foot lift when the TG is on."""
+        t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        if self.tg_offsets is None:
+            return np.broadcast_to(self.q_ref, (t.shape[0], self.n_joints))
+        # q_ref + Σ_i s_i(φ_i)·δq_i, s_i = max(−sin φ_i, 0) during the planned swing
+        return self.q_ref + swing_profile(self.phases(t)) @ self.tg_offsets
+
+    # ------------------------------------------------------------------ observation
+    def observation(self, state: RobotState, command, t, idx=None, *,
+                    sin_cos: tuple[np.ndarray, np.ndarray] | None = None,
+                    gravity_norm: np.ndarray | None = None) -> np.ndarray:
+        """The observation of robots `idx` (all when None), (m, obs_dim) float32.
+
+        state: RobotState of those m robots; command: (m, 3) [v_x m/s, v_y m/s, ω_z rad/s];
+        t: (m,) s since the episode start (gait clock). Remembers q, q̇ for the history.
+        sin_cos = (sin φ, cos φ) (m, n_legs) and gravity_norm = gravity_and_norm(base_quat)
+        (m, 4) may be passed when the caller already has them (LocomotionEnv shares them with
+        the costs). Layout: `sdac_ros.task.observation` (one slice per part, dims there).
+        """
+        m = state.num
+        rows = self._rows(idx, m, 'state')
+        command = np.asarray(command, dtype=np.float64)
+        if command.shape != (m, 3):
+            raise ValueError(f'command must have shape ({m}, 3), got {command.shape}')
+        buf = self._buf if idx is None else np.zeros((m, self.obs_dim))
+        c = self._s_cmd_v
+        buf[:, c:c + 2] = command[:, :2]                                   # v_x, v_y (3)
+        buf[:, self._s_cmd_w] = command[:, 2]                              # ω_z (3)
+        # gravity (3): |q|²·R_wbᵀ·(0, 0, −1) / |q|²
+        gn = gravity_and_norm(state.base_quat) if gravity_norm is None else gravity_norm
+        np.divide(gn[:, :3], gn[:, 3:], out=buf[:, self._s_grav])
+        buf[:, self._s_lin] = state.base_lin_vel                           # 3, base frame
+        buf[:, self._s_ang] = state.base_ang_vel                           # 3, base frame
+        buf[:, self._s_q] = state.joint_pos                                # n
+        buf[:, self._s_qd] = state.joint_vel                               # n
+        if sin_cos is None:
+            phi = central_phases(self._times(t, m), self.phase_offsets,
+                                 self.config.gait_frequency)
+            np.cos(phi, out=buf[:, self._s_cos])                           # n_legs
+            np.sin(phi, out=buf[:, self._s_sin])                           # n_legs
+        else:
+            buf[:, self._s_sin], buf[:, self._s_cos] = sin_cos
+        buf[:, self._s_hist] = self._hist[rows].reshape(m, -1)             # 6n
+        self._last_q[rows] = state.joint_pos
+        self._last_qd[rows] = state.joint_vel
+        return buf.astype(np.float32)
+
+    # ------------------------------------------------------------------ action
+    def action_to_target(self, actions, t, idx=None, validate: bool = True) -> np.ndarray:
+        """Joint targets q* for robots `idx` (all when None), (m, n) rad.
+
+        a_f ← (1 − β)·a_f + β·a, q* = clip(q_ref(t) + a_f·(upper − lower), lower, upper).
+        actions: (m, n) in [−1, 1] (validated and clipped unless validate=False);
+        t: (m,) s since the episode start (only used by the trajectory generator).
+        """
+        if idx is None:
+            m = self.num
+        else:
+            sel = np.asarray(idx)
+            m = int(sel.sum()) if sel.dtype == bool else int(sel.size)
+        if validate:
+            actions = check_actions(actions, m, self.n_joints)   # ValueError on shape/NaN/inf
+        rows = self._rows(idx, m, 'actions')
+        beta = self.config.action_filter
+        # a_f ← (1 − β)·a_f + β·a
+        if idx is None:
+            a_f = self._a_f
+            a_f *= 1.0 - beta
+            a_f += beta * actions
+        else:
+            a_f = (1.0 - beta) * self._a_f[rows] + beta * actions
+            self._a_f[rows] = a_f
+        if self.tg_offsets is None:
+            q_ref = self.q_ref
+        else:
+            q_ref = self.reference_pose(self._times(t, m))
+        # q* = clip(q_ref + a_f·(upper − lower), lower, upper)
+        target = a_f * self.q_span
+        target += q_ref
+        np.maximum(target, self.q_lower, out=target)            # clip to [lower, upper]
+        np.minimum(target, self.q_upper, out=target)
+        # history: shift older ← newest, then write (q* − q, q̇, q*) of this step
+        if idx is None:
+            h = self._hist
+            h[:, :, 1:] = h[:, :, :-1]
+            np.subtract(target, self._last_q, out=h[:, 0, 0])
+            h[:, 1, 0] = self._last_qd
+            h[:, 2, 0] = target
+        else:
+            h = self._hist[rows]
+            h[:, :, 1:] = h[:, :, :-1].copy()
+            h[:, 0, 0] = target - self._last_q[rows]
+            h[:, 1, 0] = self._last_qd[rows]
+            h[:, 2, 0] = target
+            self._hist[rows] = h
+        return target

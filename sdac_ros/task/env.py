@@ -1,0 +1,197 @@
+"""`LocomotionEnv`: the locomotion task of the paper as a `VecEnv` over a sim_bridge Fleet.
+
+One control step (50 Hz): validate a (N, n) → q* = controller.action_to_target(a, t) →
+Fleet.step (10 × 2 ms physics with PD) → s' → reward (eq. 20), costs (N, 3) (eq. 20, CoM
+from Pinocchio) and the next observation.
+
+Episode ends:
+* time limit: `episode_length` control steps → `truncated` (bootstrap from `final_obs`).
+* a fall (Fleet.fallen: base z-axis points down, or base below the model's fall height) is NOT
+  terminated (no early termination, as in the paper): the Fleet freezes that robot, and the
+  observation, reward and costs of the step at which it fell repeat until the time limit.
+* an unstable simulation (Fleet.unstable: NaN/inf state; the Fleet has already reset that
+  robot) → info['unstable'] and the episode is cut early as `truncated`, with final_obs,
+  reward and costs of that step replaced by those of the previous step (the last finite
+  ones), so the learner bootstraps from a real state rather than through garbage; a learner
+  may also drop such transitions using the flag.
+Ended episodes reset automatically (Fleet.reset with the env's seeded Generator, a fresh
+command, zeroed controller state).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from sdac_ros.envs.base import StepResult, VecEnv, check_actions
+from sdac_ros.task.com import CenterOfMass
+from sdac_ros.task.config import COST_NAMES, TaskConfig
+from sdac_ros.task.controller import LocomotionController
+from sdac_ros.task.costs import costs
+from sdac_ros.task.gait import central_phases
+from sdac_ros.task.observation import gravity_and_norm
+from sdac_ros.task.rewards import reward, reward_terms
+from sim_bridge.robot import COMMAND_KEYS, RobotSpec, load_robot
+
+__all__ = ['LocomotionEnv']
+
+
+class LocomotionEnv(VecEnv):
+    """Velocity tracking on flat ground for N robots of one kind; K = 3 costs."""
+
+    def __init__(self, robot: str | Path | RobotSpec = 'mini_cheetah', num_envs: int = 1,
+                 config: TaskConfig | None = None, seed: int = 0, num_threads: int = 1) -> None:
+        from sim_bridge.simulator import Fleet
+
+        if num_envs < 1:
+            raise ValueError(f'num_envs must be >= 1, got {num_envs}')
+        self.spec = robot if isinstance(robot, RobotSpec) else load_robot(robot)
+        self.config = config if config is not None else TaskConfig()
+        self.num_envs = int(num_envs)
+        self.act_dim = self.spec.n_joints
+        self.controller = LocomotionController(self.spec, self.num_envs, self.config)
+        self.obs_dim = self.controller.obs_dim
+        self.num_costs = len(COST_NAMES)
+        self.cost_names = COST_NAMES
+        self.cost_limits = tuple(float(d) for d in self.config.cost_limits)
+        self.fleet = Fleet(self.spec, num_envs=self.num_envs, num_threads=num_threads, seed=seed)
+        self.com = CenterOfMass(self.spec)
+        self._seed = seed
+        self._rng = np.random.default_rng(seed)
+        n, k = self.num_envs, self.num_costs
+        # per-episode command [v_x m/s, v_y m/s, ω_z rad/s], (N, 3)
+        self._cmd_lo = np.array([self.spec.command_ranges[c][0] for c in COMMAND_KEYS])
+        self._cmd_hi = np.array([self.spec.command_ranges[c][1] for c in COMMAND_KEYS])
+        self.commands = np.zeros((n, 3))
+        self.episode_steps = np.zeros(n, dtype=np.int64)     # control steps in this episode
+        self._frozen = np.zeros(n, dtype=bool)               # fell earlier in this episode
+        self._frozen_obs = np.zeros((n, self.obs_dim), dtype=np.float32)
+        self._frozen_reward = np.zeros(n)
+        self._frozen_costs = np.zeros((n, k))
+        self._last_obs = np.zeros((n, self.obs_dim), dtype=np.float32)  # what the agent saw
+        self._last_reward = np.zeros(n)
+        self._last_costs = np.zeros((n, k))
+        self._com = np.zeros((n, 3))
+        self._phase_offsets = np.asarray(self.spec.gait_phase_offsets, dtype=np.float64)
+        self.reset()
+
+    # ------------------------------------------------------------------ commands
+    def _sample_commands(self, m: int) -> np.ndarray:
+        """(m, 3) commands: uniform in the robot's ranges, or the fixed one."""
+        if self.config.resample_commands:
+            return self._rng.uniform(self._cmd_lo, self._cmd_hi, size=(m, 3))
+        return np.repeat(np.asarray(self.config.fixed_command, dtype=np.float64)[None], m, 0)
+
+    def set_commands(self, commands, env_ids=None) -> None:
+        """Override the current commands (N, 3) or those of `env_ids` (evaluation, teleop)."""
+        commands = np.asarray(commands, dtype=np.float64)
+        rows = slice(None) if env_ids is None else np.asarray(env_ids)
+        target_shape = self.commands[rows].shape
+        if commands.shape != target_shape or not np.all(np.isfinite(commands)):
+            raise ValueError(f'commands must be finite with shape {target_shape}, '
+                             f'got {commands.shape}')
+        self.commands[rows] = commands
+
+    # ------------------------------------------------------------------ reset
+    def _observe(self, obs: np.ndarray) -> np.ndarray:
+        """Observation noise (off by default), in place."""
+        std = self.config.observation_noise_std
+        if std > 0.0:
+            obs += self._rng.normal(0.0, std, size=obs.shape).astype(np.float32)
+        return obs
+
+    def _reset_envs(self, ids: np.ndarray) -> np.ndarray:
+        """Reset envs `ids` (index array); returns their first observations (m, obs_dim)."""
+        self.fleet.reset(ids, rng=self._rng)
+        self.controller.reset(ids)
+        self.commands[ids] = self._sample_commands(len(ids))
+        self.episode_steps[ids] = 0
+        self._frozen[ids] = False
+        self._last_reward[ids] = 0.0
+        self._last_costs[ids] = 0.0
+        state = self.fleet.state().take(ids)
+        obs = self.controller.observation(state, self.commands[ids], self.fleet.time[ids],
+                                          idx=ids)
+        return self._observe(obs)
+
+    def reset(self, seed: int | None = None) -> np.ndarray:
+        """Reset every env; (N, obs_dim) float32. A seed re-seeds the env's Generator."""
+        if seed is not None:
+            self._seed = seed
+            self._rng = np.random.default_rng(seed)
+        self.fleet.reset(None, rng=self._rng)
+        self.controller.reset()
+        self.commands[:] = self._sample_commands(self.num_envs)
+        self.episode_steps[:] = 0
+        self._frozen[:] = False
+        self._last_reward[:] = 0.0
+        self._last_costs[:] = 0.0
+        obs = self._observe(self.controller.observation(self.fleet.state(), self.commands,
+                                                        self.fleet.time))
+        self._last_obs = obs.copy()
+        return obs
+
+    # ------------------------------------------------------------------ step
+    def step(self, actions) -> StepResult:
+        """One control step for every env; actions (N, n) in [−1, 1] (ValueError otherwise)."""
+        a = check_actions(actions, self.num_envs, self.act_dim)
+        fleet, ctrl, spec = self.fleet, self.controller, self.spec
+        # a → filtered → q* (joint targets), at the time of s
+        fleet.step(ctrl.action_to_target(a, fleet.time, validate=False))
+        state = fleet.state()
+        t = fleet.time                                  # (N,) s, gait clock of s'
+        # reward (eq. 20) and its logged terms
+        terms = reward_terms(state, self.commands)
+        r = reward(state, self.commands, self.config, terms)
+        # costs (eq. 20), CoM from Pinocchio on the full MuJoCo coordinates
+        com_z = self.com.from_qpos(fleet.qpos, out=self._com)[:, 2]
+        # gait clock and gravity of s', shared by the costs and the observation
+        phi = central_phases(t, self._phase_offsets, self.config.gait_frequency)
+        sin_cos = (np.sin(phi), np.cos(phi))
+        gn = gravity_and_norm(state.base_quat)
+        c = costs(state, t, com_z, self._phase_offsets, spec.tilt_threshold,
+                  spec.com_height_threshold, self.config, sin_phases=sin_cos[0],
+                  gravity_norm=gn)
+        obs = ctrl.observation(state, self.commands, t, sin_cos=sin_cos, gravity_norm=gn)
+        if self.config.observation_noise_std > 0.0:
+            self._observe(obs)
+        frozen = self._frozen
+        if fleet.fallen.any():   # (frozen ⊆ fleet.fallen: both latch until the reset)
+            # fallen at an earlier step: frozen, repeat what was stored at the fall
+            if frozen.any():
+                obs[frozen] = self._frozen_obs[frozen]
+                r[frozen] = self._frozen_reward[frozen]
+                c[frozen] = self._frozen_costs[frozen]
+            # fallen at this step: store what repeats from now on
+            newly = fleet.fallen & ~frozen
+            self._frozen_obs[newly] = obs[newly]
+            self._frozen_reward[newly] = r[newly]
+            self._frozen_costs[newly] = c[newly]
+            frozen |= newly
+        # NaN/inf simulation: keep the last finite observation, reward and costs
+        unstable = fleet.unstable.copy()
+        if unstable.any():
+            obs[unstable] = self._last_obs[unstable]
+            r[unstable] = self._last_reward[unstable]
+            c[unstable] = self._last_costs[unstable]
+        self.episode_steps += 1
+        truncated = self.episode_steps >= self.config.episode_length
+        truncated |= unstable
+        info = {'fallen': frozen.copy(), 'unstable': unstable, 'reward_terms': terms,
+                'com_height': com_z.copy()}
+        self._last_reward = r.copy()
+        self._last_costs = c.copy()
+        if truncated.any():
+            final_obs = obs.copy()
+            ids = np.flatnonzero(truncated)
+            obs[ids] = self._reset_envs(ids)
+        else:
+            final_obs = obs
+        self._last_obs = obs.copy()
+        return StepResult(obs=obs, reward=r, costs=c, terminated=np.zeros_like(truncated),
+                          truncated=truncated, final_obs=final_obs, info=info)
+
+    def close(self) -> None:
+        close = getattr(self.fleet, 'close', None)
+        if close is not None:
+            close()

@@ -1,0 +1,451 @@
+"""Robots as data: `config/robots/<name>.yaml` + `sim_bridge/models/<model>.xml` → RobotSpec.
+
+A robot is described by one YAML file (schema below) and one MJCF model; nothing in the code
+names a robot. `load_robot` reads the YAML, checks every field (types, array lengths against
+the joint count) and cross-checks the YAML against the compiled MJCF model (joint, geom, site
+and body names, actuator order, PD gains, torque limits, control ranges, timestep), so that a
+YAML and a model that disagree fail at load time with an error naming the field and the file.
+
+YAML schema (every field required; angles in rad unless the name says otherwise)::
+
+    model: mini_cheetah.xml          # MJCF file: a name in sim_bridge/models, or a path
+                                     # (absolute, or relative to the YAML file)
+    base_body: base                  # floating-base body; its free joint is the model's first
+    joint_names: [FR_hip, ...]       # n actuated joints = the action order = actuator order
+    q_lower: [...]                   # (n,) joint target lower bounds, rad (= ctrlrange low)
+    q_upper: [...]                   # (n,) joint target upper bounds, rad (= ctrlrange high)
+    default_q: [...]                 # (n,) standing pose q_ref, rad
+    kp: [...]                        # (n,) PD stiffness, N m/rad (= position actuator kp)
+    kd: [...]                        # (n,) PD damping, N m s/rad (= joint damping + actuator kv)
+    torque_limit: [...]              # (n,) |torque| limit, N m (= actuator forcerange)
+    leg_names: [FR, FL, RR, RL]      # n_legs leg names, the order of every per-leg array
+    foot_geoms: [...]                # (n_legs,) geom per leg used for ground contact
+    foot_sites: [...]                # (n_legs,) site per leg at the foot centre
+    gait_phase_offsets: [0, pi, pi, 0]  # (n_legs,) central-phase offsets phi_i0, rad
+                                     # (numbers or expressions of pi such as 'pi/2')
+    com_height_threshold: 0.3        # b, m: cost C2 when the CoM height is <= b
+    tilt_threshold_deg: 15           # a, deg: cost C1 when angle(base z, world z) >= a
+    command_ranges:                  # per-episode uniform command ranges (lo, hi)
+      vx: [-1.0, 2.0]                #   forward velocity, m/s
+      vy: [0.0, 0.0]                 #   lateral velocity, m/s
+      wz: [-0.5, 0.5]                #   yaw rate, rad/s
+    init_height: 0.40                # base height at reset, m
+    fall_height: 0.15                # base below this height counts as a fall, m
+    timestep: 0.002                  # physics step, s (= MJCF option timestep)
+    substeps: 10                     # physics steps per control step
+"""
+from __future__ import annotations
+
+import ast
+import math
+import operator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+from sim_bridge.paths import models_dir, robots_dir
+
+__all__ = ['RobotSpec', 'RobotConfigError', 'UnknownRobotError', 'load_robot', 'known_robots',
+           'check_against_model', 'spec_summary', 'REQUIRED_FIELDS', 'COMMAND_KEYS']
+
+# YAML fields, all required (see the module docstring for units and meaning)
+REQUIRED_FIELDS: tuple[str, ...] = (
+    'model', 'base_body', 'joint_names', 'q_lower', 'q_upper', 'default_q', 'kp', 'kd',
+    'torque_limit', 'leg_names', 'foot_geoms', 'foot_sites', 'gait_phase_offsets',
+    'com_height_threshold', 'tilt_threshold_deg', 'command_ranges', 'init_height',
+    'fall_height', 'timestep', 'substeps')
+# keys of command_ranges, in the command vector's order [vx, vy, wz]
+COMMAND_KEYS: tuple[str, ...] = ('vx', 'vy', 'wz')
+
+_JOINT_ARRAYS = ('q_lower', 'q_upper', 'default_q', 'kp', 'kd', 'torque_limit')
+_LEG_NAME_LISTS = ('foot_geoms', 'foot_sites')
+_TOL = 1e-9  # tolerance of YAML ↔ MJCF numeric cross-checks
+
+
+class RobotConfigError(ValueError):
+    """A robot YAML that is malformed or disagrees with its MJCF model."""
+
+
+class UnknownRobotError(RobotConfigError, KeyError):
+    """A robot name with no config/robots/<name>.yaml (message lists the known robots)."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ''
+
+
+@dataclass(frozen=True, eq=False)
+class RobotSpec:
+    """Everything the simulator and the task need to know about one robot (read-only)."""
+
+    name: str
+    """Robot name (the YAML file's stem)."""
+    model_path: Path
+    """Absolute path of the MJCF model."""
+    base_body: str
+    """Name of the floating-base body (free joint first in the model)."""
+    joint_names: tuple[str, ...]
+    """(n,) actuated joints in the action order (= actuator order in the model)."""
+    q_lower: np.ndarray
+    """(n,) joint target lower bounds, rad."""
+    q_upper: np.ndarray
+    """(n,) joint target upper bounds, rad."""
+    default_q: np.ndarray
+    """(n,) standing pose q_ref, rad."""
+    kp: np.ndarray
+    """(n,) PD stiffness, N·m/rad."""
+    kd: np.ndarray
+    """(n,) PD damping, N·m·s/rad."""
+    torque_limit: np.ndarray
+    """(n,) actuator torque limit, N·m."""
+    leg_names: tuple[str, ...]
+    """(n_legs,) leg names; the order of every per-leg array."""
+    foot_geoms: tuple[str, ...]
+    """(n_legs,) geom per leg used for ground-contact detection."""
+    foot_sites: tuple[str, ...]
+    """(n_legs,) site per leg at the foot centre."""
+    gait_phase_offsets: np.ndarray
+    """(n_legs,) central-phase offsets phi_i0, rad."""
+    com_height_threshold: float
+    """b, m: C2 = 1[CoM height <= b]."""
+    tilt_threshold: float
+    """a, rad: C1 = 1[angle(base z, world z) >= a]."""
+    command_ranges: Mapping[str, tuple[float, float]]
+    """{'vx', 'vy', 'wz'} → (lo, hi) uniform per-episode command range (m/s, m/s, rad/s)."""
+    init_height: float
+    """Base height at reset, m."""
+    fall_height: float
+    """Base below this height counts as a fall, m."""
+    timestep: float
+    """Physics step, s."""
+    substeps: int
+    """Physics steps per control step."""
+    source: Path
+    """The YAML file this spec was read from."""
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joint_names)
+
+    @property
+    def n_legs(self) -> int:
+        return len(self.leg_names)
+
+    @property
+    def control_dt(self) -> float:
+        """Control period = substeps × timestep, s."""
+        return self.substeps * self.timestep
+
+
+def known_robots() -> list[str]:
+    """Names of the robots with a config/robots/<name>.yaml, sorted."""
+    return sorted(p.stem for p in robots_dir().glob('*.yaml'))
+
+
+def _resolve_yaml(name_or_path: str | Path) -> Path:
+    """A robot name → its YAML path; a path to a YAML file → itself."""
+    text = str(name_or_path)
+    looks_like_path = (isinstance(name_or_path, Path) or text.endswith(('.yaml', '.yml'))
+                       or '/' in text or '\\' in text)
+    if looks_like_path:
+        path = Path(name_or_path).expanduser().resolve()
+        if not path.is_file():
+            raise FileNotFoundError(f'robot YAML file {path} does not exist')
+        return path
+    path = robots_dir() / f'{text}.yaml'
+    if not path.is_file():
+        raise UnknownRobotError(
+            f'unknown robot {text!r}; known robots: {", ".join(known_robots()) or "(none)"} '
+            f'(config files in {robots_dir()})')
+    return path
+
+
+_BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+           ast.Div: operator.truediv}
+
+
+def _angle_expr(value: Any, where: str) -> float:
+    """A number, or a string such as 'pi', '-pi/2', '3*pi/4' (only numbers, pi, + - * /)."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if not isinstance(value, str):
+        raise RobotConfigError(f'{where}: expected a number or an expression of pi, got {value!r}')
+
+    def ev(node: ast.AST) -> float:
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id == 'pi':
+            return math.pi
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            return -ev(node.operand) if isinstance(node.op, ast.USub) else ev(node.operand)
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+            return _BINOPS[type(node.op)](ev(node.left), ev(node.right))
+        raise ValueError(node)
+
+    try:
+        return ev(ast.parse(value.strip(), mode='eval'))
+    except (SyntaxError, ValueError, ZeroDivisionError):
+        raise RobotConfigError(f'{where}: cannot read {value!r} as an angle '
+                               f'(use a number or e.g. pi, -pi/2, 3*pi/4)') from None
+
+
+class _Reader:
+    """Typed access to the YAML fields; every error names the field and the file."""
+
+    def __init__(self, raw: Mapping[str, Any], path: Path):
+        self.raw, self.path = raw, path
+
+    def err(self, field: str, msg: str) -> RobotConfigError:
+        return RobotConfigError(f'{self.path}: field {field!r}: {msg}')
+
+    def get(self, field: str) -> Any:
+        if field not in self.raw:
+            raise RobotConfigError(f'{self.path}: missing required field {field!r}')
+        return self.raw[field]
+
+    def number(self, field: str, positive: bool = False) -> float:
+        v = self.get(field)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise self.err(field, f'expected a finite number, got {v!r}')
+        if positive and v <= 0:
+            raise self.err(field, f'must be > 0, got {v!r}')
+        return float(v)
+
+    def names(self, field: str, length: int | None = None) -> tuple[str, ...]:
+        v = self.get(field)
+        if not isinstance(v, (list, tuple)) or not all(isinstance(s, str) and s for s in v):
+            raise self.err(field, f'expected a list of names, got {v!r}')
+        if length is not None and len(v) != length:
+            raise self.err(field, f'expected {length} names, got {len(v)}')
+        if len(set(v)) != len(v):
+            raise self.err(field, f'duplicate names in {v!r}')
+        return tuple(v)
+
+    def array(self, field: str, length: int, angles: bool = False) -> np.ndarray:
+        v = self.get(field)
+        if not isinstance(v, (list, tuple)):
+            raise self.err(field, f'expected a list of {length} numbers, got {v!r}')
+        if len(v) != length:
+            raise self.err(field, f'expected {length} values (one per joint/leg), got {len(v)}')
+        if angles:
+            out = np.array([_angle_expr(x, f'{self.path}: field {field!r}') for x in v])
+        else:
+            if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+                raise self.err(field, f'expected numbers, got {v!r}')
+            out = np.array(v, dtype=np.float64)
+        if not np.all(np.isfinite(out)):
+            raise self.err(field, f'non-finite value in {v!r}')
+        out.setflags(write=False)
+        return out
+
+
+def _read_yaml(path: Path) -> Mapping[str, Any]:
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise RobotConfigError(f'{path}: not valid YAML: {e}') from None
+    if not isinstance(raw, dict):
+        raise RobotConfigError(f'{path}: expected a mapping of fields at the top level')
+    return raw
+
+
+def _resolve_model(model: Any, yaml_path: Path) -> Path:
+    if not isinstance(model, str) or not model:
+        raise RobotConfigError(f'{yaml_path}: field \'model\': expected a file name, '
+                               f'got {model!r}')
+    p = Path(model).expanduser()
+    candidates = [p] if p.is_absolute() else [models_dir() / p, yaml_path.parent / p]
+    for c in candidates:
+        if c.is_file():
+            return c.resolve()
+    raise FileNotFoundError(f'{yaml_path}: field \'model\': model file {model!r} not found '
+                            f'(looked in {", ".join(str(c) for c in candidates)})')
+
+
+def load_robot(name_or_path: str | Path) -> RobotSpec:
+    """Read, check and return the RobotSpec of a robot name or a YAML file path.
+
+    Raises FileNotFoundError (YAML or model file missing), UnknownRobotError (a name with no
+    YAML; lists the known robots) or RobotConfigError (a missing/malformed field or a
+    disagreement with the MJCF model; names the field and the file).
+    """
+    path = _resolve_yaml(name_or_path)
+    r = _Reader(_read_yaml(path), path)
+    unknown = sorted(set(r.raw) - set(REQUIRED_FIELDS))
+    if unknown:
+        raise RobotConfigError(f'{path}: unknown field(s) {unknown}; '
+                               f'allowed fields: {", ".join(REQUIRED_FIELDS)}')
+    for field in REQUIRED_FIELDS:  # report the first missing field before any other check
+        r.get(field)
+
+    model_path = _resolve_model(r.get('model'), path)
+    base_body = r.get('base_body')
+    if not isinstance(base_body, str) or not base_body:
+        raise r.err('base_body', f'expected a body name, got {base_body!r}')
+    joint_names = r.names('joint_names')
+    n = len(joint_names)
+    if n == 0:
+        raise r.err('joint_names', 'needs at least one joint')
+    arrays = {f: r.array(f, n) for f in _JOINT_ARRAYS}
+    leg_names = r.names('leg_names')
+    n_legs = len(leg_names)
+    if n_legs == 0:
+        raise r.err('leg_names', 'needs at least one leg')
+    feet = {f: r.names(f, n_legs) for f in _LEG_NAME_LISTS}
+    phases = r.array('gait_phase_offsets', n_legs, angles=True)
+
+    lo, hi, q0 = arrays['q_lower'], arrays['q_upper'], arrays['default_q']
+    if np.any(lo >= hi):
+        raise r.err('q_lower', f'must be below q_upper for every joint: {lo} vs {hi}')
+    if np.any((q0 < lo) | (q0 > hi)):
+        bad = [joint_names[i] for i in np.flatnonzero((q0 < lo) | (q0 > hi))]
+        raise r.err('default_q', f'outside [q_lower, q_upper] for joint(s) {bad}')
+    for f in ('kp', 'torque_limit'):
+        if np.any(arrays[f] <= 0):
+            raise r.err(f, 'must be > 0 for every joint')
+    if np.any(arrays['kd'] < 0):
+        raise r.err('kd', 'must be >= 0 for every joint')
+
+    cr = r.get('command_ranges')
+    if not isinstance(cr, dict) or set(cr) != set(COMMAND_KEYS):
+        raise r.err('command_ranges', f'expected a mapping with exactly the keys {COMMAND_KEYS}, '
+                                      f'got {cr!r}')
+    command_ranges: dict[str, tuple[float, float]] = {}
+    for k in COMMAND_KEYS:
+        v = cr[k]
+        ok = (isinstance(v, (list, tuple)) and len(v) == 2
+              and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                      and math.isfinite(x) for x in v) and v[0] <= v[1])
+        if not ok:
+            raise r.err('command_ranges', f'{k}: expected [lo, hi] with lo <= hi, got {v!r}')
+        command_ranges[k] = (float(v[0]), float(v[1]))
+
+    b = r.number('com_height_threshold', positive=True)
+    tilt_deg = r.number('tilt_threshold_deg', positive=True)
+    if tilt_deg >= 180:
+        raise r.err('tilt_threshold_deg', f'must be < 180, got {tilt_deg}')
+    init_height = r.number('init_height', positive=True)
+    fall_height = r.number('fall_height')
+    if fall_height >= init_height:
+        raise r.err('fall_height', f'must be below init_height ({init_height}), '
+                                   f'got {fall_height}')
+    timestep = r.number('timestep', positive=True)
+    substeps = r.get('substeps')
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise r.err('substeps', f'expected an integer >= 1, got {substeps!r}')
+
+    spec = RobotSpec(
+        name=path.stem, model_path=model_path, base_body=base_body, joint_names=joint_names,
+        q_lower=lo, q_upper=hi, default_q=q0, kp=arrays['kp'], kd=arrays['kd'],
+        torque_limit=arrays['torque_limit'], leg_names=leg_names,
+        foot_geoms=feet['foot_geoms'], foot_sites=feet['foot_sites'],
+        gait_phase_offsets=phases, com_height_threshold=b,
+        tilt_threshold=math.radians(tilt_deg), command_ranges=command_ranges,
+        init_height=init_height, fall_height=fall_height, timestep=timestep,
+        substeps=substeps, source=path)
+    check_against_model(spec)
+    return spec
+
+
+def _mj_id(model, objtype, name: str) -> int:
+    import mujoco
+    return mujoco.mj_name2id(model, objtype, name)
+
+
+def check_against_model(spec: RobotSpec, model=None) -> None:
+    """Cross-check a RobotSpec against its compiled MJCF model; RobotConfigError on mismatch.
+
+    Checks: base body with a free joint that is the model's first joint; every joint, foot
+    geom and foot site exists; actuator i is a position actuator (gain kp, bias -kp, gear 1)
+    on joint_names[i]; kd = joint damping + actuator kv; forcerange = ±torque_limit;
+    ctrlrange = [q_lower, q_upper]; default_q inside the joint's range; timestep matches.
+    """
+    import mujoco
+    src = spec.source
+    if model is None:
+        try:
+            model = mujoco.MjModel.from_xml_path(str(spec.model_path))
+        except ValueError as e:
+            raise RobotConfigError(f'{src}: model {spec.model_path} does not compile: {e}') \
+                from None
+    O = mujoco.mjtObj
+
+    def err(field: str, msg: str) -> RobotConfigError:
+        return RobotConfigError(f'{src}: field {field!r}: {msg} (model {spec.model_path.name})')
+
+    bid = _mj_id(model, O.mjOBJ_BODY, spec.base_body)
+    if bid < 0:
+        raise err('base_body', f'no body named {spec.base_body!r}')
+    if (model.body_jntnum[bid] < 1 or model.body_jntadr[bid] != 0
+            or model.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE):
+        raise err('base_body', f'body {spec.base_body!r} must carry a free joint that is the '
+                               f'first joint of the model')
+    if not np.isclose(model.opt.timestep, spec.timestep, rtol=0, atol=_TOL):
+        raise err('timestep', f'{spec.timestep} but the model has {model.opt.timestep}')
+
+    jids = []
+    for j in spec.joint_names:
+        jid = _mj_id(model, O.mjOBJ_JOINT, j)
+        if jid < 0:
+            raise err('joint_names', f'no joint named {j!r}')
+        if int(model.jnt_type[jid]) not in (int(mujoco.mjtJoint.mjJNT_HINGE),
+                                           int(mujoco.mjtJoint.mjJNT_SLIDE)):
+            raise err('joint_names', f'joint {j!r} must be a hinge or slide joint')
+        jids.append(jid)
+    for field in _LEG_NAME_LISTS:
+        objtype = O.mjOBJ_GEOM if field == 'foot_geoms' else O.mjOBJ_SITE
+        for nm in getattr(spec, field):
+            if _mj_id(model, objtype, nm) < 0:
+                raise err(field, f'no {"geom" if field == "foot_geoms" else "site"} named {nm!r}')
+
+    n = spec.n_joints
+    if model.nu != n:
+        raise err('joint_names', f'{n} joints but the model has {model.nu} actuators '
+                                 f'(one position actuator per joint, in the same order)')
+    for i, (jname, jid) in enumerate(zip(spec.joint_names, jids)):
+        if model.actuator_trntype[i] != mujoco.mjtTrn.mjTRN_JOINT \
+                or model.actuator_trnid[i, 0] != jid:
+            raise err('joint_names', f'actuator {i} must drive joint {jname!r} (actuator order '
+                                     f'= joint order = action order)')
+        kp = spec.kp[i]
+        g, bp = model.actuator_gainprm[i], model.actuator_biasprm[i]
+        if (model.actuator_gaintype[i] != mujoco.mjtGain.mjGAIN_FIXED
+                or model.actuator_biastype[i] != mujoco.mjtBias.mjBIAS_AFFINE
+                or not np.isclose(model.actuator_gear[i, 0], 1.0)
+                or model.actuator_dyntype[i] != mujoco.mjtDyn.mjDYN_NONE):
+            raise err('kp', f'actuator {i} ({jname}) must be a position actuator with gear 1')
+        if abs(g[0] - kp) > _TOL or abs(bp[1] + kp) > _TOL or abs(bp[0]) > _TOL:
+            raise err('kp', f'{jname}: kp {kp} but the model actuator has gain {g[0]}, '
+                            f'bias {bp[1]}')
+        kd_model = model.dof_damping[model.jnt_dofadr[jid]] - bp[2]
+        if abs(kd_model - spec.kd[i]) > _TOL:
+            raise err('kd', f'{jname}: kd {spec.kd[i]} but the model has joint damping + '
+                            f'actuator kv = {kd_model}')
+        lim = spec.torque_limit[i]
+        fr = model.actuator_forcerange[i]
+        if (not model.actuator_forcelimited[i] or abs(fr[0] + lim) > _TOL
+                or abs(fr[1] - lim) > _TOL):
+            raise err('torque_limit', f'{jname}: {lim} but the model actuator forcerange is '
+                                      f'{list(fr)} (forcelimited='
+                                      f'{bool(model.actuator_forcelimited[i])})')
+        cr = model.actuator_ctrlrange[i]
+        if (not model.actuator_ctrllimited[i] or abs(cr[0] - spec.q_lower[i]) > _TOL
+                or abs(cr[1] - spec.q_upper[i]) > _TOL):
+            raise err('q_lower', f'{jname}: [q_lower, q_upper] = '
+                                 f'[{spec.q_lower[i]}, {spec.q_upper[i]}] but the model '
+                                 f'actuator ctrlrange is {list(cr)}')
+        if model.jnt_limited[jid]:
+            jr = model.jnt_range[jid]
+            if not jr[0] - _TOL <= spec.default_q[i] <= jr[1] + _TOL:
+                raise err('default_q', f'{jname}: {spec.default_q[i]} outside the model '
+                                       f'joint range {list(jr)}')
+
+
+def spec_summary(spec: RobotSpec) -> str:
+    """A one-line human-readable summary (for logs)."""
+    return (f'{spec.name}: {spec.n_joints} joints, {spec.n_legs} legs, '
+            f'dt {spec.timestep} s × {spec.substeps}, model {spec.model_path.name}')

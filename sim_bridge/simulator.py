@@ -1,0 +1,415 @@
+"""A vectorised fleet of N simulated robots of one kind (MuJoCo), stepped at the control rate.
+
+One control step = `spec.substeps` physics steps of `spec.timestep` (2 ms × 10 = 20 ms) with
+the joint targets held constant: the PD runs at the physics rate inside MuJoCo (position
+actuators, gain kp, bias −kp, joint damping kd, force-limited to the torque limit), so a
+whole control step of one robot is a single native call.
+
+Per robot the fleet keeps the MuJoCo full physics state (time, qpos, qvel, act, ...) in one
+array `(N, nstate)`, the solver warm start and the sensor values of the last physics step.
+Two stepping backends give the same physics (each is deterministic and independent of the
+number of threads; they differ in the solver warm start, so trajectories differ slightly):
+
+- 'rollout' (default): `mujoco.rollout` (native thread pool, one MjData per thread, state
+  in/out as arrays); the solver warm start restarts from zero at each control step.
+- 'loop': a Python loop over the robots, one `mj_step(model, data, substeps)` each, on
+  `num_threads` Python threads (MuJoCo releases the GIL) with one MjData per thread; keeps
+  the per-robot solver warm start across control steps.
+`bench/bench_physics.py` measures both; 'rollout' used 4–8 % less CPU per control step on one
+thread and scaled at least as well on two (Mini-Cheetah, Laikago, N = 32).
+
+Foot contacts and actuator torques come from sensors that the fleet adds to the compiled model
+(a contact sensor per foot geom against the world body, i.e. the ground, and an actuator-force
+sensor per actuator), so the model files stay plain robot descriptions.
+
+Falls: after every control step a robot whose base z axis points down (angle to the world z
+axis > 90°) or whose base is below `spec.fall_height` is marked `fallen` (latched until reset)
+and is frozen: it is not stepped any more and its state (time included) stays constant.
+Instability: a robot whose state becomes non-finite, absurdly fast, or that MuJoCo itself had
+to reset (bad qpos/qvel/qacc warnings) is reset to its standing pose with a logging.warning,
+and `unstable` flags it for that step.
+"""
+from __future__ import annotations
+
+import logging
+from concurrent.futures import ThreadPoolExecutor
+import mujoco
+import numpy as np
+
+from sim_bridge.robot import RobotSpec, load_robot
+from sim_bridge.state import RobotState
+
+__all__ = ['Fleet', 'build_model', 'BACKENDS', 'SENSOR_PREFIX']
+
+log = logging.getLogger(__name__)
+
+BACKENDS = ('loop', 'rollout')
+SENSOR_PREFIX = '_sdac_'  # names of the sensors the fleet adds to the model
+_FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+_BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                 mujoco.mjtWarning.mjWARN_BADQACC)
+
+
+def build_model(spec: RobotSpec) -> mujoco.MjModel:
+    """Compile the robot's MJCF with the fleet's sensors appended.
+
+    Added sensors (in this order, after the model's own sensors):
+    per foot geom a contact sensor (data 'found', 1 value: number of contacts of that geom with
+    geoms of the world body, i.e. the ground), and per actuator an actuator-force sensor
+    (N·m for a hinge with gear 1).
+    """
+    mjs = mujoco.MjSpec.from_file(str(spec.model_path))
+    for leg, geom in zip(spec.leg_names, spec.foot_geoms):
+        s = mjs.add_sensor()
+        s.name = f'{SENSOR_PREFIX}contact_{leg}'
+        s.type = mujoco.mjtSensor.mjSENS_CONTACT
+        s.objtype, s.objname = mujoco.mjtObj.mjOBJ_GEOM, geom
+        s.reftype, s.refname = mujoco.mjtObj.mjOBJ_BODY, 'world'
+        s.intprm[:3] = [1, 0, 1]  # data = found (bit 0), no reduction, 1 slot
+    for i, act in enumerate(mjs.actuators):
+        if not act.name:
+            act.name = f'{SENSOR_PREFIX}actuator_{i}'
+        s = mjs.add_sensor()
+        s.name = f'{SENSOR_PREFIX}torque_{i}'
+        s.type = mujoco.mjtSensor.mjSENS_ACTUATORFRC
+        s.objtype, s.objname = mujoco.mjtObj.mjOBJ_ACTUATOR, act.name
+    return mjs.compile()
+
+
+def _state_offset(model: mujoco.MjModel, component: mujoco.mjtState, spec: int) -> int:
+    """Offset of one state component inside a state vector of signature `spec`."""
+    lower = int(spec) & (int(component) - 1)  # components stored before it (lower bits)
+    return mujoco.mj_stateSize(model, lower)
+
+
+def _rotate_inverse(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R(quat)^T v for batches: quat (N, 4) (w, x, y, z), v (N, 3) → (N, 3)."""
+    w = quat[:, :1]
+    u = -quat[:, 1:]                     # vector part of the inverse rotation
+    t = 2.0 * np.cross(u, v)             # t = 2 u × v
+    return v + w * t + np.cross(u, t)    # v' = v + w t + u × t
+
+
+class Fleet:
+    """N robots of one RobotSpec, each in its own world, stepped together.
+
+    Args:
+        spec: the robot (a RobotSpec, or a robot name / YAML path for load_robot).
+        num_envs: number of robots N.
+        num_threads: native threads used for stepping (>= 1).
+        seed: seed of the reset-noise generator (same seed → same trajectory, bit for bit).
+        backend: 'rollout' (default) or 'loop' (see the module docstring).
+        reset_noise: half-width of the uniform joint-angle noise added at reset, rad.
+        max_abs_qvel: a |qvel| above this (rad/s or m/s) counts as an unstable state.
+    """
+
+    def __init__(self, spec: RobotSpec | str, num_envs: int = 1, num_threads: int = 1,
+                 seed: int = 0, *, backend: str = 'rollout', reset_noise: float = 0.02,
+                 max_abs_qvel: float = 1e3):
+        if not isinstance(spec, RobotSpec):
+            spec = load_robot(spec)
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
+                or num_envs < 1:
+            raise ValueError(f'num_envs must be an integer >= 1, got {num_envs!r}')
+        if isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer)) \
+                or num_threads < 1:
+            raise ValueError(f'num_threads must be an integer >= 1, got {num_threads!r}')
+        if backend not in BACKENDS:
+            raise ValueError(f'backend must be one of {BACKENDS}, got {backend!r}')
+        if not (np.isfinite(reset_noise) and reset_noise >= 0):
+            raise ValueError(f'reset_noise must be >= 0, got {reset_noise!r}')
+        self.spec = spec
+        self.num_envs = N = int(num_envs)
+        self.num_threads = int(num_threads)
+        self.backend = backend
+        self.reset_noise = float(reset_noise)
+        self.max_abs_qvel = float(max_abs_qvel)
+        self.model = m = build_model(spec)
+        self._substeps = spec.substeps
+        self._rng = np.random.default_rng(seed)
+
+        # index arrays (precomputed once)
+        jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in spec.joint_names]
+        self._jq = np.array([m.jnt_qposadr[j] for j in jids])   # (n,) qpos address per joint
+        self._jv = np.array([m.jnt_dofadr[j] for j in jids])    # (n,) qvel address per joint
+        lo, hi = spec.q_lower.copy(), spec.q_upper.copy()
+        lim = m.jnt_limited[jids].astype(bool)
+        self._reset_lo = np.where(lim, np.maximum(lo, m.jnt_range[jids, 0]), lo)  # (n,)
+        self._reset_hi = np.where(lim, np.minimum(hi, m.jnt_range[jids, 1]), hi)  # (n,)
+        sid = {m.sensor(i).name: i for i in range(m.nsensor)}
+        self._contact_adr = np.array(
+            [m.sensor_adr[sid[f'{SENSOR_PREFIX}contact_{leg}']] for leg in spec.leg_names])
+        self._torque_adr = np.array(
+            [m.sensor_adr[sid[f'{SENSOR_PREFIX}torque_{i}']] for i in range(m.nu)])
+        self._lo, self._hi = lo, hi
+
+        # per-robot arrays
+        self._nstate = mujoco.mj_stateSize(m, _FULL)
+        self._S = np.zeros((N, self._nstate))                  # full physics state
+        q0 = _state_offset(m, mujoco.mjtState.mjSTATE_QPOS, _FULL)
+        v0 = _state_offset(m, mujoco.mjtState.mjSTATE_QVEL, _FULL)
+        self._qpos = self._S[:, q0:q0 + m.nq]                  # views into _S
+        self._qvel = self._S[:, v0:v0 + m.nv]
+        self._time = self._S[:, 0]
+        self._time_ro = self._time.view()
+        self._time_ro.flags.writeable = False
+        self._W = np.zeros((N, m.nv))                          # solver warm start (qacc)
+        self._SD = np.zeros((N, m.nsensordata))                # sensors at the last step
+        self._ctrl = np.tile(spec.default_q, (N, 1))           # (N, nu) current targets
+        self.fallen = np.zeros(N, dtype=bool)
+        self.unstable = np.zeros(N, dtype=bool)
+        self._all = np.arange(N)
+
+        # stepping resources: one MjData per thread
+        self._datas = [mujoco.MjData(m) for _ in range(self.num_threads)]
+        self._pool = (ThreadPoolExecutor(self.num_threads - 1, thread_name_prefix='fleet')
+                      if backend == 'loop' and self.num_threads > 1 else None)
+        self._rollout = None
+        if backend == 'rollout':
+            from mujoco import rollout
+            self._rollout = rollout.Rollout(nthread=self.num_threads
+                                            if self.num_threads > 1 else 0)
+            self._models = [m] * N
+            self._r_state = np.zeros((N, self._substeps, self._nstate))
+            self._r_sens = np.zeros((N, self._substeps, m.nsensordata))
+            self._r_ctrl = np.zeros((N, self._substeps, m.nu))
+            self._r_s0 = np.zeros((N, self._nstate))
+        self.reset()
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def qpos(self) -> np.ndarray:
+        """(N, nq) generalised positions (free joint first); a writable view of the state."""
+        return self._qpos
+
+    @property
+    def qvel(self) -> np.ndarray:
+        """(N, nv) generalised velocities; a writable view of the state."""
+        return self._qvel
+
+    @property
+    def time(self) -> np.ndarray:
+        """(N,) sim time since reset, s (frozen while fallen); read-only view."""
+        return self._time_ro
+
+    @property
+    def q_target(self) -> np.ndarray:
+        """(N, n) joint targets applied at the last step (after clipping), rad; a copy."""
+        return self._ctrl.copy()
+
+    # ------------------------------------------------------------------ reset / state
+    def _env_ids(self, env_ids) -> np.ndarray:
+        if env_ids is None:
+            return self._all
+        idx = np.asarray(env_ids)
+        if idx.dtype == bool:
+            if idx.shape != (self.num_envs,):
+                raise ValueError(f'boolean env_ids must have shape ({self.num_envs},), '
+                                 f'got {idx.shape}')
+            return np.flatnonzero(idx)
+        idx = idx.reshape(-1)
+        if idx.size and (not np.issubdtype(idx.dtype, np.integer)
+                         or idx.min() < 0 or idx.max() >= self.num_envs):
+            raise ValueError(f'env_ids must be integers in [0, {self.num_envs}), got {env_ids!r}')
+        return idx.astype(np.intp)
+
+    def reset(self, env_ids=None, rng: np.random.Generator | None = None) -> None:
+        """Put robots `env_ids` (default all) in the standing pose plus uniform joint noise.
+
+        Base at (0, 0, init_height), upright, zero velocity, time 0; joints
+        default_q + U(−ε, ε) (ε = reset_noise, clipped to the joint range); targets default_q;
+        fallen cleared.
+        The noise comes from `rng` if given, else from the fleet's seeded generator.
+        """
+        idx = self._env_ids(env_ids)
+        if idx.size == 0:
+            return
+        m, spec = self.model, self.spec
+        rng = self._rng if rng is None else rng
+        noise = rng.uniform(-self.reset_noise, self.reset_noise, (idx.size, spec.n_joints))
+        q = np.tile(m.qpos0, (idx.size, 1))                    # (k, nq) model's default pose
+        q[:, 0:3] = (0.0, 0.0, spec.init_height)               # base position, m
+        q[:, 3:7] = (1.0, 0.0, 0.0, 0.0)                       # base upright
+        q[:, self._jq] = np.clip(spec.default_q + noise, self._reset_lo, self._reset_hi)
+        self._S[idx] = 0.0
+        self._qpos[idx] = q
+        self._W[idx] = 0.0
+        self._ctrl[idx] = spec.default_q
+        self.fallen[idx] = False
+        self._refresh_sensors(idx)
+
+    def set_state(self, qpos: np.ndarray, qvel: np.ndarray, env_ids=None) -> None:
+        """Overwrite qpos (k, nq) and qvel (k, nv) of robots `env_ids` (default all).
+
+        Clears their fallen latch and warm start, keeps time and targets, and recomputes
+        their contact and torque readings. Raises ValueError on wrong shapes or non-finite
+        values.
+        """
+        idx = self._env_ids(env_ids)
+        m = self.model
+        qpos = np.asarray(qpos, dtype=np.float64)
+        qvel = np.asarray(qvel, dtype=np.float64)
+        if qpos.shape != (idx.size, m.nq) or qvel.shape != (idx.size, m.nv):
+            raise ValueError(f'set_state: expected qpos ({idx.size}, {m.nq}) and qvel '
+                             f'({idx.size}, {m.nv}), got {qpos.shape} and {qvel.shape}')
+        if not (np.all(np.isfinite(qpos)) and np.all(np.isfinite(qvel))):
+            raise ValueError('set_state: qpos/qvel contain NaN or inf')
+        self._qpos[idx] = qpos
+        self._qvel[idx] = qvel
+        self._W[idx] = 0.0
+        self.fallen[idx] = False
+        self._refresh_sensors(idx)
+
+    def _refresh_sensors(self, idx: np.ndarray) -> None:
+        """Sensor values (contacts, torques) of the current state, without stepping."""
+        m, d = self.model, self._datas[0]
+        for i in idx:
+            mujoco.mj_setState(m, d, self._S[i], _FULL)
+            d.ctrl[:] = self._ctrl[i]
+            mujoco.mj_forward(m, d)
+            self._SD[i] = d.sensordata
+
+    def state(self) -> RobotState:
+        """The batched RobotState of all N robots (fresh arrays)."""
+        qpos, qvel, sd = self._qpos, self._qvel, self._SD
+        quat = qpos[:, 3:7].copy()
+        return RobotState(
+            base_pos=qpos[:, 0:3].copy(),
+            base_quat=quat,
+            base_lin_vel=_rotate_inverse(quat, qvel[:, 0:3]),  # world → base frame, m/s
+            base_ang_vel=qvel[:, 3:6].copy(),                  # free joint: base frame, rad/s
+            joint_pos=qpos[:, self._jq],
+            joint_vel=qvel[:, self._jv],
+            joint_torque=sd[:, self._torque_adr],
+            foot_contact=sd[:, self._contact_adr] > 0.5,
+        )
+
+    # ------------------------------------------------------------------ stepping
+    def check_targets(self, q_target) -> np.ndarray:
+        """q_target as a float64 (N, n) array; ValueError on a wrong shape or NaN/inf."""
+        q = np.asarray(q_target, dtype=np.float64)
+        shape = (self.num_envs, self.spec.n_joints)
+        if q.shape != shape:
+            raise ValueError(f'q_target must have shape {shape} (robots, joints), got {q.shape}')
+        if not np.all(np.isfinite(q)):
+            bad = np.flatnonzero(~np.all(np.isfinite(q), axis=1))
+            raise ValueError(f'q_target contains NaN or inf (robots {bad.tolist()})')
+        return q
+
+    def step(self, q_target) -> None:
+        """One control step: substeps × timestep of physics towards constant joint targets.
+
+        q_target: (N, n) joint targets, rad, clipped to [q_lower, q_upper]. Fallen robots are
+        not stepped (their targets are ignored).
+        """
+        q = self.check_targets(q_target)
+        self.unstable[:] = False
+        if not self.fallen.any():                # common case: every robot steps
+            active = self._all
+            np.clip(q, self._lo, self._hi, out=self._ctrl)      # targets inside the range
+        else:
+            active = np.flatnonzero(~self.fallen)
+            if active.size == 0:
+                return
+            self._ctrl[active] = np.clip(q[active], self._lo, self._hi)
+        if self.backend == 'loop':
+            bad = self._step_loop(active)
+        else:
+            bad = self._step_rollout(active)
+        self._post_step(active, bad)
+
+    def _run_chunk(self, d: mujoco.MjData, envs: np.ndarray, bad: np.ndarray) -> None:
+        m, S, W, SD, ctrl, nsub = self.model, self._S, self._W, self._SD, self._ctrl, \
+            self._substeps
+        warn = d.warning
+        for i in envs:
+            mujoco.mj_setState(m, d, S[i], _FULL)
+            d.qacc_warmstart[:] = W[i]
+            d.ctrl[:] = ctrl[i]
+            before = sum(warn[w].number for w in _BAD_WARNINGS)
+            mujoco.mj_step(m, d, nsub)
+            if sum(warn[w].number for w in _BAD_WARNINGS) != before:
+                bad[i] = True
+            mujoco.mj_getState(m, d, S[i], _FULL)
+            W[i] = d.qacc_warmstart
+            SD[i] = d.sensordata
+
+    def _step_loop(self, active: np.ndarray) -> np.ndarray:
+        bad = np.zeros(self.num_envs, dtype=bool)
+        if self._pool is None or active.size < 2:
+            self._run_chunk(self._datas[0], active, bad)
+            return bad
+        chunks = np.array_split(active, self.num_threads)
+        futures = [self._pool.submit(self._run_chunk, d, c, bad)
+                   for d, c in zip(self._datas[1:], chunks[1:])]
+        self._run_chunk(self._datas[0], chunks[0], bad)
+        for f in futures:
+            f.result()
+        return bad
+
+    def _step_rollout(self, active: np.ndarray) -> np.ndarray:
+        k = active.size
+        st, sens, ctrl = self._r_state[:k], self._r_sens[:k], self._r_ctrl[:k]
+        if k == self.num_envs:                   # every robot steps: no gather needed
+            s0 = self._S
+            ctrl[:] = self._ctrl[:, None, :]
+        else:
+            s0 = self._r_s0[:k]
+            np.take(self._S, active, axis=0, out=s0)
+            ctrl[:] = self._ctrl[active, None, :]
+        # MuJoCo resets a bad state (time back to 0) and the rollout stops: time tells
+        expected = s0[:, 0] + self._substeps * self.spec.timestep
+        self._rollout.rollout(self._models[:k], self._datas, s0, ctrl, nstep=self._substeps,
+                              state=st, sensordata=sens, skip_checks=True)
+        if k == self.num_envs:
+            np.copyto(self._S, st[:, -1])
+            np.copyto(self._SD, sens[:, -1])
+        else:
+            self._S[active] = st[:, -1]
+            self._SD[active] = sens[:, -1]
+        bad = np.zeros(self.num_envs, dtype=bool)
+        bad[active] = np.abs(st[:, -1, 0] - expected) > 0.5 * self.spec.timestep
+        return bad
+
+    def _post_step(self, active: np.ndarray, bad: np.ndarray) -> None:
+        everyone = active.size == self.num_envs
+        S = self._S if everyone else self._S[active]
+        qvel = self._qvel if everyone else self._qvel[active]
+        bad[active] |= ~np.isfinite(S).all(axis=1) | (np.abs(qvel) > self.max_abs_qvel).any(axis=1)
+        if bad.any():
+            ids = np.flatnonzero(bad)
+            log.warning('%s fleet: unstable physics (NaN/inf, |qvel| > %g or a MuJoCo bad-state '
+                        'warning) in robot(s) %s; reset to the standing pose',
+                        self.spec.name, self.max_abs_qvel, ids.tolist())
+            self.reset(ids)
+            self.unstable[ids] = True
+            active = active[~bad[active]]
+            everyone = False
+        # fall test: base z axis points down (R[2, 2] = 1 − 2(x² + y²) < 0) or base too low
+        qpos = self._qpos if everyone else self._qpos[active]
+        up_z = 1.0 - 2.0 * (qpos[:, 4] ** 2 + qpos[:, 5] ** 2)
+        fell = (up_z < 0.0) | (qpos[:, 2] < self.spec.fall_height)
+        if everyone:
+            self.fallen |= fell
+        else:
+            self.fallen[active] |= fell
+
+    # ------------------------------------------------------------------ cleanup
+    def close(self) -> None:
+        """Stop the worker threads (the fleet cannot step afterwards)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+        if self._rollout is not None:
+            self._rollout.close()
+            self._rollout = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    def __repr__(self) -> str:
+        return (f'Fleet({self.spec.name!r}, num_envs={self.num_envs}, '
+                f'num_threads={self.num_threads}, backend={self.backend!r})')

@@ -1,0 +1,192 @@
+"""LocomotionEnv on the real sim_bridge Fleet: smoke, standing, falls, determinism, bad input."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sdac_ros.envs.base import VecEnv
+from sdac_ros.task import LocomotionEnv, TaskConfig
+from sim_bridge.robot import known_robots
+
+ROBOTS = known_robots()
+
+
+def random_actions(rng: np.random.Generator, env: LocomotionEnv) -> np.ndarray:
+    return rng.uniform(-1.0, 1.0, (env.num_envs, env.act_dim))
+
+
+@pytest.mark.parametrize('robot', ROBOTS)
+def test_smoke(robot):
+    env = LocomotionEnv(robot, num_envs=2, seed=0)
+    assert isinstance(env, VecEnv)
+    assert env.num_costs == 3
+    assert env.cost_names == ('tilt', 'com_height', 'contact_timing')
+    assert env.cost_limits == (0.025, 0.025, 0.4)
+    n, L = env.spec.n_joints, env.spec.n_legs
+    assert env.act_dim == n
+    assert env.obs_dim == 15 + 2 * n + 2 * L + 6 * n
+    if n == 12 and L == 4:
+        assert env.obs_dim == 119
+    if n == 10 and L == 2:
+        assert env.obs_dim == 99
+    obs = env.reset(seed=1)
+    assert obs.shape == (2, env.obs_dim) and obs.dtype == np.float32
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        res = env.step(random_actions(rng, env))
+        assert res.obs.shape == res.final_obs.shape == (2, env.obs_dim)
+        assert res.reward.shape == (2,) and res.costs.shape == (2, 3)
+        for arr in (res.obs, res.final_obs, res.reward, res.costs):
+            assert np.all(np.isfinite(arr))
+        assert res.terminated.dtype == bool and not res.terminated.any()
+        assert res.info['fallen'].shape == res.info['unstable'].shape == (2,)
+        assert np.all((res.costs >= 0) & (res.costs <= 1))
+        assert np.all(res.reward <= 0)
+    env.close()
+
+
+@pytest.mark.parametrize('robot', ROBOTS)
+def test_standing_robot_is_safe(robot):
+    """Zero actions hold q_ref: upright (C1 = 0) and tall (C2 = 0); standing still C3 ≈ 0.5."""
+    env = LocomotionEnv(robot, num_envs=2, seed=0)
+    zero = np.zeros((2, env.act_dim))
+    c3 = []
+    for _ in range(50):
+        res = env.step(zero)
+        np.testing.assert_array_equal(res.costs[:, 0], 0.0)
+        np.testing.assert_array_equal(res.costs[:, 1], 0.0)
+        assert not res.info['fallen'].any()
+        c3.append(res.costs[:, 2])
+    # every foot on the ground while the clock plans half of them in the air → about 0.5
+    assert abs(np.mean(c3) - 0.5) < 0.1
+
+
+def _knock_over(env: LocomotionEnv, i: int) -> None:
+    """Lay robot i on its side (roll 90°) with the base 0.1 m above the ground."""
+    qpos, qvel = env.fleet.qpos.copy(), np.zeros_like(env.fleet.qvel)
+    qpos[i, 2] = 0.1
+    qpos[i, 3:7] = [math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0]
+    env.fleet.set_state(qpos, qvel)
+
+
+@pytest.mark.parametrize('robot', ROBOTS)
+def test_pushed_over_robot_frozen(robot):
+    env = LocomotionEnv(robot, num_envs=2, seed=0, config=TaskConfig(episode_length=30))
+    zero = np.zeros((2, env.act_dim))
+    env.step(zero)
+    _knock_over(env, 0)
+    res = env.step(zero)
+    # robot 0: tilted 90° ≥ 15° and CoM near 0.1 m ≤ b → C1 = C2 = 1; not terminated
+    assert res.info['fallen'][0] and not res.info['fallen'][1]
+    assert res.costs[0, 0] == 1.0 and res.costs[0, 1] == 1.0
+    assert not res.terminated.any() and not res.truncated.any()
+    first = (res.obs[0].copy(), res.reward[0], res.costs[0].copy())
+    qpos = env.fleet.qpos[0].copy()
+    rng = np.random.default_rng(1)
+    for k in range(28):   # steps 3 … 30
+        res = env.step(random_actions(rng, env))
+        # frozen: the same observation, reward and costs repeat
+        np.testing.assert_array_equal(res.final_obs[0], first[0])
+        assert res.reward[0] == first[1]
+        np.testing.assert_array_equal(res.costs[0], first[2])
+        assert res.info['fallen'][0]
+        if k < 27:   # the robot does not move (until the reset at step 30)
+            np.testing.assert_array_equal(env.fleet.qpos[0], qpos)
+    # the episode ends at the time limit (30 steps) as truncated, then the robot stands again
+    assert res.truncated.all()
+    res = env.step(zero)
+    assert not res.info['fallen'].any()
+    assert res.costs[0, 0] == 0.0
+
+
+def test_same_seed_same_trajectory():
+    robot = ROBOTS[0]
+    cfg = TaskConfig(episode_length=15)   # crosses two auto-resets
+    runs = []
+    for _ in range(2):
+        env = LocomotionEnv(robot, num_envs=3, seed=7, config=cfg)
+        obs0 = env.reset(seed=11)
+        rng = np.random.default_rng(3)
+        traj = [obs0]
+        for _ in range(35):
+            res = env.step(random_actions(rng, env))
+            traj += [res.obs, res.final_obs, res.reward, res.costs, res.truncated,
+                     env.commands.copy()]
+        runs.append(traj)
+    for a, b in zip(*runs):
+        np.testing.assert_array_equal(a, b)
+    # a different seed gives different commands
+    env = LocomotionEnv(robot, num_envs=3, seed=7, config=cfg)
+    env.reset(seed=12)
+    assert not np.array_equal(env.commands, runs[0][6])
+
+
+def test_truncation_and_commands():
+    robot = ROBOTS[0]
+    env = LocomotionEnv(robot, num_envs=4, seed=0, config=TaskConfig(episode_length=5))
+    lo = [env.spec.command_ranges[k][0] for k in ('vx', 'vy', 'wz')]
+    hi = [env.spec.command_ranges[k][1] for k in ('vx', 'vy', 'wz')]
+    cmd0 = env.commands.copy()
+    assert np.all((cmd0 >= lo) & (cmd0 <= hi))
+    zero = np.zeros((4, env.act_dim))
+    for k in range(5):
+        res = env.step(zero)
+        assert res.truncated.all() == (k == 4)
+    # at the cut: final_obs is the last observation of the old episode (old command),
+    # obs the first of the new one (new command, zero history)
+    lay = env.controller.layout
+    np.testing.assert_allclose(res.final_obs[:, lay['command_lin_vel']][:, :2], cmd0[:, :2],
+                               rtol=1e-6)
+    np.testing.assert_allclose(res.obs[:, lay['command_lin_vel']][:, :2], env.commands[:, :2],
+                               rtol=1e-6)
+    assert not np.array_equal(env.commands, cmd0)
+    assert not res.obs[:, lay['hist_joint_err'].start:].any()
+    assert res.final_obs[:, lay['hist_joint_target'].start:].any()
+    # fixed commands when resampling is off
+    env = LocomotionEnv(robot, num_envs=2, seed=0,
+                        config=TaskConfig(resample_commands=False, fixed_command=(0.5, 0, 0.1)))
+    np.testing.assert_array_equal(env.commands, [[0.5, 0, 0.1]] * 2)
+
+
+def test_bad_actions_raise():
+    env = LocomotionEnv(ROBOTS[0], num_envs=2, seed=0)
+    n = env.act_dim
+    with pytest.raises(ValueError, match='shape'):
+        env.step(np.zeros((2, n + 1)))
+    with pytest.raises(ValueError, match='shape'):
+        env.step(np.zeros(n))
+    bad = np.zeros((2, n))
+    bad[1, 3] = np.nan
+    with pytest.raises(ValueError, match='NaN'):
+        env.step(bad)
+    bad[1, 3] = np.inf
+    with pytest.raises(ValueError, match='inf'):
+        env.step(bad)
+    with pytest.raises(ValueError):
+        LocomotionEnv(ROBOTS[0], num_envs=0)
+    with pytest.raises(KeyError):
+        LocomotionEnv('no_such_robot')
+
+
+def test_unstable_env_flagged_and_cut():
+    env = LocomotionEnv(ROBOTS[0], num_envs=2, seed=0)
+    zero = np.zeros((2, env.act_dim))
+    prev = env.step(zero)
+    qpos, qvel = env.fleet.qpos.copy(), env.fleet.qvel.copy()
+    qvel[1] = 1e300           # overflows to inf/NaN during the next physics step
+    env.fleet.set_state(qpos, qvel)
+    res = env.step(zero)
+    if not res.info['unstable'][1]:
+        pytest.skip('the simulator absorbed the huge velocity without a NaN')
+    assert res.truncated[1] and not res.terminated[1]
+    # the last finite observation / reward / costs stand in for the garbage step
+    np.testing.assert_array_equal(res.final_obs[1], prev.obs[1])
+    assert res.reward[1] == prev.reward[1]
+    np.testing.assert_array_equal(res.costs[1], prev.costs[1])
+    for arr in (res.obs, res.final_obs, res.reward, res.costs):
+        assert np.all(np.isfinite(arr))
+    assert not res.info['unstable'][0] and not res.truncated[0]
+    res = env.step(zero)   # the new episode runs normally
+    assert np.all(np.isfinite(res.obs)) and not res.info['unstable'].any()
