@@ -8,6 +8,8 @@ iterations = 40 Fisher-vector products. The plain time is extrapolated from a fe
 
 Settings: 10,000 states, obs 119, act 12, 2×512 actor, CG 10 iterations, K = 3, damping 0.01,
 ε = 0.001. Run: python bench/bench_policy_step.py [--fisher-frac 0.1] [--full-plain]
+[--threads N]. Both methods run in the same process, so the ratio is measured in one run; on a
+shared, oversubscribed machine absolute times (and the ratio) vary a lot, see the load line.
 """
 
 from __future__ import annotations
@@ -84,7 +86,11 @@ def main() -> None:
                     help='plain FVPs actually timed (extrapolated to 4·cg_iters)')
     ap.add_argument('--full-plain', action='store_true', help='run all 40 plain FVPs')
     ap.add_argument('--repeats', type=int, default=2, help='fast runs; the best is reported')
+    ap.add_argument('--threads', type=int, default=0,
+                    help='torch intra-op threads (0: torch default); 1 resists oversubscription')
     args = ap.parse_args()
+    if args.threads > 0:
+        torch.set_num_threads(args.threads)
 
     torch.manual_seed(0)
     K, eps, damping, zeta = 3, 1e-3, 0.01, 0.025
@@ -92,6 +98,8 @@ def main() -> None:
     obs = torch.randn(args.states, args.obs)
     params = list(actor.parameters())
     P = sum(p.numel() for p in params)
+    load = os.getloadavg()[0] if hasattr(os, 'getloadavg') else float('nan')
+    print(f'machine: {os.cpu_count()} CPUs, 1-min load average {load:.2f} at start')
     print(f'policy-step benchmark: {args.states} states, obs {args.obs}, act {args.act}, '
           f'{actor_name}, P = {P} parameters, K = {K}, CG {args.cg_iters} iterations, '
           f'torch threads {torch.get_num_threads()}')
@@ -136,13 +144,16 @@ def main() -> None:
         how = f'measured, {n_total} FVPs'
     else:
         v = torch.randn(P)
-        t0 = time.perf_counter()
+        t_each = []
         for _ in range(args.plain_fvps):
+            t0 = time.perf_counter()
             hvp_plain(v)
-        t_one = (time.perf_counter() - t0) / args.plain_fvps
+            t_each.append(time.perf_counter() - t0)
+        t_one = min(t_each)                       # best FVP, like the best fast run
         t_plain = t_setup + n_total * t_one
-        how = (f'extrapolated: setup {t_setup:.3f} s + {n_total} x {t_one:.3f} s per FVP, '
-               f'{args.plain_fvps} FVPs timed')
+        how = (f'extrapolated: setup {t_setup:.3f} s + {n_total} x {t_one:.3f} s per FVP '
+               f'(best of {args.plain_fvps} timed FVPs: '
+               + ', '.join(f'{t:.3f}' for t in t_each) + ')')
     print(f'plain: double-backward FVP on all {args.states} states, {K + 1} separate CG '
           f'solves x {args.cg_iters} iterations: {t_plain:.3f} s ({how})')
     print(f'ratio plain / fast = {t_plain / t_fast:.1f}x '

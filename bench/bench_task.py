@@ -7,11 +7,13 @@ For each robot (or those named on the command line):
   task    control steps/s of LocomotionEnv, N = 1 (fleet + action filter + observation +
           reward + costs with the Pinocchio CoM)
   ratio   task / (raw / substeps): the target is >= 0.5 for the quadrupeds on one core
-  fleet-task N = 16 on 1 and 2 threads: robot control steps/s (16 × env steps/s) and the same
-          ratio against raw / substeps
+  fleet-task N = 16 on 1 and 2 threads: robot control steps/s (16 × env steps/s), the ratio
+          against raw / substeps (1 thread, CPU time) and the 2-thread speed-up (wall clock)
 Actions are zero (q* = q_ref: the same standing pose as the raw loop, so the physics costs
 the same; a fallen robot would be frozen and cost nothing: the fallen fraction is printed).
-The machine is shared: every measurement runs in interleaved rounds, the best round counts.
+The machine is shared: every measurement runs in interleaved rounds, the best round counts,
+and one-thread measurements use the thread's CPU time (time.thread_time), so processes of
+other developers do not count; the 2-thread fleet can only be timed on the wall clock.
 
 Usage: python bench/bench_task.py [robot ...] [--rounds 5] [--seconds 0.3] [--profile]
 """
@@ -36,13 +38,13 @@ from sim_bridge.robot import known_robots, load_robot  # noqa: E402
 ACTION_SCALE = 0.0
 
 
-def _rate(fn, steps_per_call: int, seconds: float) -> float:
-    """Calls fn repeatedly for about `seconds`; returns steps/s."""
-    steps, t0 = 0, time.perf_counter()
+def _rate(fn, steps_per_call: int, seconds: float, clock=time.perf_counter) -> float:
+    """Calls fn repeatedly for about `seconds` of `clock`; returns steps per clock second."""
+    steps, t0 = 0, clock()
     while True:
         fn()
         steps += steps_per_call
-        dt = time.perf_counter() - t0
+        dt = clock() - t0
         if dt >= seconds:
             return steps / dt
 
@@ -113,9 +115,14 @@ def bench_robot(name: str, rounds: int, seconds: float, profile: bool) -> None:
     runners = {'raw': _raw_runner(spec), 'fleet1': _fleet_runner(fleet1)}
     runners.update({k: _task_runner(e, fallen[k]) for k, e in envs.items()})
     rates: dict[str, list[float]] = {k: [] for k in runners}
+    wall: dict[str, list[float]] = {k: [] for k in ('t16x1', 't16x2')}
     for _ in range(rounds):
         for key, (fn, per_call) in runners.items():
-            rates[key].append(_rate(fn, per_call, seconds))
+            # one-thread work on CPU time (other processes on the shared machine do not count)
+            rates[key].append(_rate(fn, per_call, seconds, time.thread_time)
+                              if key != 't16x2' else 0.0)
+            if key in wall:
+                wall[key].append(_rate(fn, per_call, seconds))
     best = {k: max(v) for k, v in rates.items()}
     if profile:
         profile_task(envs['task1'])
@@ -129,11 +136,14 @@ def bench_robot(name: str, rounds: int, seconds: float, profile: bool) -> None:
     print(f'{name}:   N=1  fleet {fl1:,.0f} steps/s (ratio {fl1 / per_control:.2f}); '
           f'task {task1:,.0f} steps/s, ratio {task1 / per_control:.2f} (target >= 0.5), '
           f'task/fleet {task1 / fl1:.2f}, fallen {np.mean(fallen["task1"]):.0%}')
-    for key, threads in (('t16x1', 1), ('t16x2', 2)):
-        robot_rate = 16 * best[key]
-        print(f'{name}:   N=16 threads={threads}: {robot_rate:,.0f} robot control steps/s, '
-              f'ratio {robot_rate / per_control:.2f} vs raw/{spec.substeps}, '
-              f'fallen {np.mean(fallen[key]):.0%}')
+    cpu16 = 16 * best['t16x1']
+    print(f'{name}:   N=16 threads=1: {cpu16:,.0f} robot control steps/s (CPU time), '
+          f'ratio {cpu16 / per_control:.2f} vs raw/{spec.substeps}, '
+          f'fallen {np.mean(fallen["t16x1"]):.0%}')
+    w1, w2 = 16 * max(wall['t16x1']), 16 * max(wall['t16x2'])
+    print(f'{name}:   N=16 wall clock: threads=1 {w1:,.0f}, threads=2 {w2:,.0f} robot control '
+          f'steps/s (2 threads / 1 thread = {w2 / w1:.2f}; '
+          f'fallen {np.mean(fallen["t16x2"]):.0%})')
 
 
 def main() -> None:

@@ -381,7 +381,7 @@ def check_against_model(spec: RobotSpec, model=None) -> None:
     if bid < 0:
         raise err('base_body', f'no body named {spec.base_body!r}')
     if (model.body_jntnum[bid] < 1 or model.body_jntadr[bid] != 0
-            or model.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE):
+            or int(model.jnt_type[0]) != int(mujoco.mjtJoint.mjJNT_FREE)):
         raise err('base_body', f'body {spec.base_body!r} must carry a free joint that is the '
                                f'first joint of the model')
     if not np.isclose(model.opt.timestep, spec.timestep, rtol=0, atol=_TOL):
@@ -407,16 +407,16 @@ def check_against_model(spec: RobotSpec, model=None) -> None:
         raise err('joint_names', f'{n} joints but the model has {model.nu} actuators '
                                  f'(one position actuator per joint, in the same order)')
     for i, (jname, jid) in enumerate(zip(spec.joint_names, jids)):
-        if model.actuator_trntype[i] != mujoco.mjtTrn.mjTRN_JOINT \
+        if int(model.actuator_trntype[i]) != int(mujoco.mjtTrn.mjTRN_JOINT) \
                 or model.actuator_trnid[i, 0] != jid:
             raise err('joint_names', f'actuator {i} must drive joint {jname!r} (actuator order '
                                      f'= joint order = action order)')
         kp = spec.kp[i]
         g, bp = model.actuator_gainprm[i], model.actuator_biasprm[i]
-        if (model.actuator_gaintype[i] != mujoco.mjtGain.mjGAIN_FIXED
-                or model.actuator_biastype[i] != mujoco.mjtBias.mjBIAS_AFFINE
+        if (int(model.actuator_gaintype[i]) != int(mujoco.mjtGain.mjGAIN_FIXED)
+                or int(model.actuator_biastype[i]) != int(mujoco.mjtBias.mjBIAS_AFFINE)
                 or not np.isclose(model.actuator_gear[i, 0], 1.0)
-                or model.actuator_dyntype[i] != mujoco.mjtDyn.mjDYN_NONE):
+                or int(model.actuator_dyntype[i]) != int(mujoco.mjtDyn.mjDYN_NONE)):
             raise err('kp', f'actuator {i} ({jname}) must be a position actuator with gear 1')
         if abs(g[0] - kp) > _TOL or abs(bp[1] + kp) > _TOL or abs(bp[0]) > _TOL:
             raise err('kp', f'{jname}: kp {kp} but the model actuator has gain {g[0]}, '

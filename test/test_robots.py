@@ -213,3 +213,12 @@ def test_pi_expressions(tmp_path):
     raw['gait_phase_offsets'] = [0, 'pi/2', '-3*pi/4', 1.5]
     s = load_robot(_write(tmp_path, raw, spec))
     np.testing.assert_allclose(s.gait_phase_offsets, [0, np.pi / 2, -3 * np.pi / 4, 1.5])
+
+
+def test_actuator_order_must_match_joint_order(tmp_path):
+    spec = load_robot('mini_cheetah')
+    raw = _yaml('mini_cheetah')
+    names = raw['joint_names']
+    names[0], names[3] = names[3], names[0]       # FR_hip <-> FL_hip: same limits, wrong order
+    with pytest.raises(RobotConfigError, match='actuator 0 must drive joint'):
+        load_robot(_write(tmp_path, raw, spec))

@@ -190,3 +190,46 @@ def test_unstable_env_flagged_and_cut():
     assert not res.info['unstable'][0] and not res.truncated[0]
     res = env.step(zero)   # the new episode runs normally
     assert np.all(np.isfinite(res.obs)) and not res.info['unstable'].any()
+
+
+def test_threads_do_not_change_the_trajectory():
+    runs = []
+    for threads in (1, 2):
+        env = LocomotionEnv(ROBOTS[0], num_envs=4, seed=3, num_threads=threads)
+        rng = np.random.default_rng(0)
+        runs.append([env.step(random_actions(rng, env)).obs for _ in range(10)])
+        env.close()
+    for a, b in zip(*runs):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_observation_noise_switch():
+    clean = LocomotionEnv(ROBOTS[0], num_envs=2, seed=0)
+    noisy = LocomotionEnv(ROBOTS[0], num_envs=2, seed=0,
+                          config=TaskConfig(observation_noise_std=0.01))
+    zero = np.zeros((2, clean.act_dim))
+    diff = noisy.step(zero).obs - clean.step(zero).obs
+    # noise on every entry, of about the requested size; the clean env is noise-free
+    assert np.all(diff != 0) and 0.002 < diff.std() < 0.05
+
+
+def test_last_state_and_observe():
+    env = LocomotionEnv(ROBOTS[0], num_envs=2, seed=0, config=TaskConfig(episode_length=3))
+    zero = np.zeros((2, env.act_dim))
+    for _ in range(3):
+        res = env.step(zero)
+    # last_state is s' of the last step, before the auto-reset at the time limit
+    assert res.truncated.all()
+    lay = env.controller.layout
+    np.testing.assert_allclose(res.final_obs[:, lay['joint_pos']],
+                               env.last_state.joint_pos, rtol=1e-6)
+    # observe(): the current observation; a new command shows up in its command slots only
+    obs = env.observe()
+    np.testing.assert_array_equal(obs, res.obs)
+    env.commands[:] = (0.7, 0.0, -0.2)
+    obs2 = env.observe()
+    np.testing.assert_allclose(obs2[:, lay['command_lin_vel']], [[0.7, 0, 0]] * 2, rtol=1e-6)
+    np.testing.assert_allclose(obs2[:, lay['command_ang_vel']], [[0, 0, -0.2]] * 2, rtol=1e-6)
+    rest = np.ones(env.obs_dim, bool)
+    rest[:6] = False
+    np.testing.assert_array_equal(obs2[:, rest], obs[:, rest])

@@ -340,7 +340,7 @@ def test_policy_direction_inactive_constraints_closed_form():
     assert 0.5 * x @ H @ x == pytest.approx(0.01, rel=1e-9)      # on the region's boundary
 
 
-@pytest.mark.parametrize('K', [2, 3])
+@pytest.mark.parametrize('K', [1, 2, 3])
 @pytest.mark.parametrize('seed', range(3))
 def test_policy_direction_infeasible_is_gradient_integration(K, seed):
     eps, zeta = 0.02, 0.05
@@ -349,10 +349,11 @@ def test_policy_direction_infeasible_is_gradient_integration(K, seed):
                             explicit_hvp(torch.tensor(H)), eps, zeta, cg_iters=6)
     assert step.kind == 'recovery'
     # independent infeasibility check: the smallest step meeting the linearised constraints
-    # (c without slack) leaves the trust region
+    # (c without slack) leaves the trust region (K = 1: c is capped, the constraint is tangent
+    # and the feasible set a single point, which counts as infeasible within the 1e-3 margin)
     c_tr = np.minimum(np.sqrt(2 * eps * np.diag(B.T @ np.linalg.solve(H, B))), F - d)
     _, min_kl = scipy_min_norm(H, B, c_tr)
-    assert min_kl > eps
+    assert min_kl > eps if K > 1 else min_kl == pytest.approx(eps, rel=1e-6)
     # gradient integration (eq. 1) by SciPy, then scaled by min(1, √(2ε)/‖b_t‖)
     c_rec = np.minimum(np.sqrt(2 * eps * np.diag(B.T @ np.linalg.solve(H, B))), F - d + zeta)
     np.testing.assert_allclose(step.c, c_rec, rtol=1e-10)

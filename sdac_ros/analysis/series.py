@@ -16,14 +16,15 @@ import numpy as np
 from sim_bridge.state import RobotState
 
 __all__ = ['RunSeries', 'stamp_ns', 'build_series', 'hold_commands', 'episode_starts', 'gait_time',
-           'detect_robot', 'STATE_TOPICS']
+           'detect_robot', 'robot_hints', 'STATE_TOPICS']
 
 NS_PER_S = 1_000_000_000
 
 #: default topic names of the state, command and clock streams
 STATE_TOPICS = {'joint_states': '/joint_states', 'imu': '/imu/data', 'odom': '/odom',
                 'foot_contacts': '/foot_contacts', 'cmd_vel': '/cmd_vel',
-                'joint_commands': '/joint_commands', 'clock': '/clock'}
+                'joint_commands': '/joint_commands', 'clock': '/clock',
+                'diagnostics': '/diagnostics'}
 
 
 @dataclass
@@ -174,9 +175,13 @@ def gait_time(stamps: np.ndarray, starts: np.ndarray) -> np.ndarray:
     return t
 
 
-def detect_robot(joint_names: Sequence[str]):
-    """The RobotSpec of the known robot whose joint names are exactly these; KeyError when
-    none or several match (pass the robot explicitly then)."""
+def detect_robot(joint_names: Sequence[str], hints: Sequence[str] = ()):
+    """The RobotSpec of the known robot whose joint names are exactly these.
+
+    hints: robot names seen in the run (e.g. the hardware_id of /diagnostics statuses); when
+    several robots share the joint names, the one hinted is taken. KeyError when none or
+    several (unhinted) match: pass the robot explicitly then.
+    """
     from sim_bridge.robot import known_robots, load_robot
 
     wanted = set(joint_names)
@@ -185,7 +190,20 @@ def detect_robot(joint_names: Sequence[str]):
         spec = load_robot(name)
         if set(spec.joint_names) == wanted:
             matches.append(spec)
+    hinted = [s for s in matches if s.name in set(hints)]
+    if len(hinted) == 1:
+        return hinted[0]
     if len(matches) != 1:
         raise KeyError(f'joint names {sorted(wanted)} match {len(matches)} known robots '
                        f'({[s.name for s in matches]}); name the robot (--robot)')
     return matches[0]
+
+
+def robot_hints(diagnostics: list[tuple[int, Any]]) -> list[str]:
+    """Robot names named by /diagnostics statuses (hardware_id), most frequent first."""
+    counts: dict[str, int] = {}
+    for _, msg in diagnostics:
+        for status in msg.status:
+            if status.hardware_id:
+                counts[status.hardware_id] = counts.get(status.hardware_id, 0) + 1
+    return sorted(counts, key=lambda k: -counts[k])

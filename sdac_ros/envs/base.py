@@ -69,7 +69,8 @@ def check_actions(actions, num_envs: int, act_dim: int) -> np.ndarray:
     a = np.asarray(actions, dtype=np.float64)
     if a.shape != (num_envs, act_dim):
         raise ValueError(f'actions must have shape ({num_envs}, {act_dim}), got {a.shape}')
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         bad = np.argwhere(~np.isfinite(a))[0]
         raise ValueError(f'actions contain NaN/inf (first at env {bad[0]}, dim {bad[1]})')
-    return np.clip(a, -1.0, 1.0)
+    # np.minimum/np.maximum: same result as np.clip, less overhead on the hot path
+    return np.maximum(np.minimum(a, 1.0), -1.0)

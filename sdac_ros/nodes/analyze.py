@@ -42,19 +42,22 @@ def analyze_bag(bag: Path, out: Path, robot: str | None = None,
     from sdac_ros.analysis import bag as bagio
     from sdac_ros.analysis import plots
     from sdac_ros.analysis.metrics import markdown_table, run_metrics, summary_table
-    from sdac_ros.analysis.series import STATE_TOPICS, build_series, detect_robot
+    from sdac_ros.analysis.series import (STATE_TOPICS, build_series, detect_robot,
+                                         robot_hints)
     from sdac_ros.task import COST_NAMES, TaskConfig
     from sim_bridge.robot import load_robot
 
     names = {**STATE_TOPICS, **(topic_names or {})}
     counts = bagio.bag_topics(bag)
     topics = bagio.read_topics(bag, [names[k] for k in ('joint_states', 'imu', 'odom',
-                                                         'foot_contacts', 'cmd_vel')])
+                                                         'foot_contacts', 'cmd_vel',
+                                                         'diagnostics')])
     js = topics.get(names['joint_states'])
     if not js:
         raise ValueError(f"bag {bag} has no {names['joint_states']} messages; topics: "
                          f'{sorted(counts)}')
-    spec = load_robot(robot) if robot else detect_robot(list(js[0][1].name))
+    hints = robot_hints(topics.get(names['diagnostics'], []))
+    spec = load_robot(robot) if robot else detect_robot(list(js[0][1].name), hints)
     cfg = TaskConfig(**(task_overrides or {}))
     series = build_series(topics, spec.joint_names, spec.leg_names, names)
     metrics, costs, gait = run_metrics(series, spec, cfg, settle_s=settle_s)
@@ -129,7 +132,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--gait-window', nargs=2, type=float, metavar=('T0', 'T1'),
                    help='time window of the gait diagram, s (default: the first 3 s)')
     p.add_argument('--topic', nargs='*', default=[], metavar='ROLE=NAME',
-                   help='topic names, roles: joint_states imu odom foot_contacts cmd_vel')
+                   help='topic names, roles: joint_states imu odom foot_contacts cmd_vel '
+                   'diagnostics')
     return p
 
 

@@ -39,8 +39,11 @@ __all__ = ['LocomotionEnv']
 class LocomotionEnv(VecEnv):
     """Velocity tracking on flat ground for N robots of one kind; K = 3 costs."""
 
-    def __init__(self, robot: str | Path | RobotSpec = 'mini_cheetah', num_envs: int = 1,
+    def __init__(self, robot: str | Path | RobotSpec, num_envs: int = 1,
                  config: TaskConfig | None = None, seed: int = 0, num_threads: int = 1) -> None:
+        """robot: a robot name, a YAML path or a RobotSpec; num_envs: N; config: TaskConfig
+        (paper defaults); seed: seeds the Fleet and the env's Generator (reset noise,
+        commands, observation noise); num_threads: native threads of the Fleet."""
         from sim_bridge.simulator import Fleet
 
         if num_envs < 1:
@@ -73,6 +76,8 @@ class LocomotionEnv(VecEnv):
         self._last_costs = np.zeros((n, k))
         self._com = np.zeros((n, 3))
         self._phase_offsets = np.asarray(self.spec.gait_phase_offsets, dtype=np.float64)
+        #: RobotState after the last step, before auto-resets (after reset(): the reset state)
+        self.last_state = None
         self.reset()
 
     # ------------------------------------------------------------------ commands
@@ -126,8 +131,20 @@ class LocomotionEnv(VecEnv):
         self._frozen[:] = False
         self._last_reward[:] = 0.0
         self._last_costs[:] = 0.0
+        self.last_state = self.fleet.state()
+        obs = self._observe(self.controller.observation(self.last_state, self.commands,
+                                                        self.fleet.time))
+        self._last_obs = obs.copy()
+        return obs
+
+    def observe(self) -> np.ndarray:
+        """The current observation of every env without stepping, (N, obs_dim) float32: e.g.
+        after changing `commands` mid-episode (the command slots change, the history does not;
+        frozen envs give their frozen observation)."""
         obs = self._observe(self.controller.observation(self.fleet.state(), self.commands,
                                                         self.fleet.time))
+        frozen = self._frozen
+        obs[frozen] = self._frozen_obs[frozen]
         self._last_obs = obs.copy()
         return obs
 
@@ -139,6 +156,7 @@ class LocomotionEnv(VecEnv):
         # a → filtered → q* (joint targets), at the time of s
         fleet.step(ctrl.action_to_target(a, fleet.time, validate=False))
         state = fleet.state()
+        self.last_state = state                         # s' (before any auto-reset)
         t = fleet.time                                  # (N,) s, gait clock of s'
         # reward (eq. 20) and its logged terms
         terms = reward_terms(state, self.commands)
