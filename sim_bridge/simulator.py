@@ -83,11 +83,22 @@ def _state_offset(model: mujoco.MjModel, component: mujoco.mjtState, spec: int) 
 
 
 def _rotate_inverse(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """R(quat)^T v for batches: quat (N, 4) (w, x, y, z), v (N, 3) → (N, 3)."""
-    w = quat[:, :1]
-    u = -quat[:, 1:]                     # vector part of the inverse rotation
-    t = 2.0 * np.cross(u, v)             # t = 2 u × v
-    return v + w * t + np.cross(u, t)    # v' = v + w t + u × t
+    """R(quat)^T v for batches: quat (N, 4) (w, x, y, z), v (N, 3) → (N, 3).
+
+    v' = v + w·t + u × t with t = 2·u × v and u = −(x, y, z), the vector part of the inverse
+    rotation; written out per component (np.cross costs ~10× more at small N).
+    """
+    w = quat[:, 0]
+    ux, uy, uz = -quat[:, 1], -quat[:, 2], -quat[:, 3]
+    vx, vy, vz = v[:, 0], v[:, 1], v[:, 2]
+    tx = 2.0 * (uy * vz - uz * vy)
+    ty = 2.0 * (uz * vx - ux * vz)
+    tz = 2.0 * (ux * vy - uy * vx)
+    out = np.empty_like(v)
+    out[:, 0] = vx + w * tx + (uy * tz - uz * ty)
+    out[:, 1] = vy + w * ty + (uz * tx - ux * tz)
+    out[:, 2] = vz + w * tz + (ux * ty - uy * tx)
+    return out
 
 
 class Fleet:

@@ -104,11 +104,22 @@ def _dump_mapping(value: Mapping[str, Any]) -> str:
 
 
 def parse_mapping(name: str, text: str) -> dict[str, Any]:
-    """A YAML/JSON mapping parameter ('' or '{}' = empty); ValueError naming the parameter."""
+    """A mapping parameter: YAML/JSON ('{batch_size: 64}') or comma-separated key=value pairs
+    ('batch_size=64,update_every=50', handy on the command line); values are YAML-parsed.
+    '' or '{}' = empty. ValueError naming the parameter on anything else."""
     import yaml
 
-    if not str(text).strip():
+    text = str(text).strip()
+    if not text:
         return {}
+    if '=' in text and not text.startswith('{'):
+        out: dict[str, Any] = {}
+        for item in text.split(','):
+            key, sep, value = item.partition('=')
+            if not sep or not key.strip():
+                raise ValueError(f'parameter {name}: expected key=value pairs, got {item!r}')
+            out[key.strip()] = yaml.safe_load(value)
+        return out
     try:
         value = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -116,8 +127,8 @@ def parse_mapping(name: str, text: str) -> dict[str, Any]:
     if value is None:
         return {}
     if not isinstance(value, dict):
-        raise ValueError(f'parameter {name} must be a mapping like "{{key: value}}", '
-                         f'got {text!r}')
+        raise ValueError(f'parameter {name} must be a mapping like "{{key: value}}" or '
+                         f'"key=value,key=value", got {text!r}')
     return value
 
 

@@ -37,8 +37,8 @@
   <!-- 2 ms physics; Newton solver, elliptic friction cones; implicitfast integrates the
        stiff actuator damping (kv) implicitly. impratio stays 1: with these stiff joints a
        raised impratio (5) makes the stance feet rock and throws the robot at 2 ms -->
-  <option timestep="0.002" solver="Newton" cone="elliptic" impratio="1" iterations="30"
-          ls_iterations="10" integrator="implicitfast"/>
+  <option timestep="0.002" solver="Newton" cone="elliptic" impratio="1"
+          integrator="implicitfast"/>
 
   <visual>
     <global offwidth="640" offheight="480"/>
