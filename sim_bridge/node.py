@@ -633,7 +633,9 @@ def spin_node(node: Node) -> None:
         executor = rclpy.executors.SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
     try:
-        executor.spin()
+        # spin_once in a loop: this rclpy's EventsExecutor.spin() does not dispatch timers
+        while node.context.ok():
+            executor.spin_once(timeout_sec=0.1)
     finally:
         executor.remove_node(node)
         executor.shutdown()

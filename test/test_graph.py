@@ -40,8 +40,11 @@ class RosGraph:
         self.received: dict[str, list] = defaultdict(list)
 
     # ------------------------------------------------------------------ children
-    def spawn(self, module: str, name: str, **params) -> subprocess.Popen:
+    def spawn(self, module: str, name: str, ns: str | None = None,
+              **params) -> subprocess.Popen:
         args = [sys.executable, '-m', module, '--ros-args', '-r', f'__node:={name}']
+        if ns:
+            args += ['-r', f'__ns:={ns}']
         for key, value in params.items():
             if isinstance(value, bool):
                 value = 'true' if value else 'false'

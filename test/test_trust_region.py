@@ -5,7 +5,6 @@ torch.autograd.functional.hessian, scipy.optimize SLSQP on the primal problem)."
 from __future__ import annotations
 
 import math
-import warnings
 from types import SimpleNamespace
 from typing import List
 

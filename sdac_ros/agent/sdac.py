@@ -16,7 +16,8 @@ from __future__ import annotations
 import math
 import random
 import time
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 import torch
@@ -32,12 +33,25 @@ from sdac_ros.agent.replay import ReplayBuffer, SegmentBatch
 from sdac_ros.agent.risk import risk_measure, sigma_alpha
 from sdac_ros.agent.td_lambda import td_lambda_returns, td_lambda_targets
 
-__all__ = ['SDAC', 'STEP_KINDS', 'resolve_device']
+__all__ = ['SDAC', 'PolicySurrogates', 'STEP_KINDS', 'resolve_device']
 
 #: policy-step kinds reported one-hot in the stats as 'step/<kind>'
 STEP_KINDS = ('trust_region', 'recovery', 'none')
 _VAR_FLOOR = 1e-12
 _ATANH_LIMIT = 1.0 - 1e-6
+
+
+@dataclass
+class PolicySurrogates:
+    """The linearised policy problem of one update (see SDAC.policy_surrogates)."""
+
+    g: torch.Tensor          # (P,) ∇J at ψ_old
+    B: torch.Tensor          # (P, K) [∇F_1 … ∇F_K] at ψ_old
+    J0: float                # J(ψ_old)
+    F0: np.ndarray           # (K,) F_k(ψ_old)
+    params0: torch.Tensor    # (P,) ψ_old flattened (parameters_to_vector order)
+    evaluate: Callable[[torch.Tensor], tuple[float, np.ndarray, float]]
+    """flat params → (J, F (K,), mean KL(π_old‖π)); leaves the actor at those params."""
 
 
 def resolve_device(device: str | torch.device | None) -> torch.device:
@@ -406,100 +420,115 @@ class SDAC:
             g.mul_(scale.view(s, *([1] * (g.dim() - 1))))
         return norm
 
-    def _policy_step(self, obs_n: torch.Tensor, action: torch.Tensor,
-                     mu_logp: torch.Tensor) -> dict[str, float]:
+    def policy_surrogates(self, obs_n: torch.Tensor, action: torch.Tensor,
+                          mu_logp: torch.Tensor, noise: torch.Tensor) -> PolicySurrogates:
+        """The linearised policy problem at the current actor (critics must be frozen).
+
+        Args:
+            obs_n: (N, obs_dim) normalised batch states; action, mu_logp: (N, A), (N,) the
+            stored behaviour actions and log μ (used by the 'v' surrogate); noise: (N, A) the
+            ε fixed for this update.
+        """
         cfg = self.cfg
-        gamma = cfg.gamma
+        gamma, beta = cfg.gamma, self.beta
         actor, critics = self.actor, self.critics
         params = list(actor.parameters())
-        params0 = parameters_to_vector(params).detach().clone()
         n, s = obs_n.shape[0], self.num_signals
-        beta = self.beta
-        noise = torch.randn(n, self.act_dim, generator=self._gen).to(self.device)  # fixed ε
-        stats: dict[str, float] = {}
+        with torch.no_grad():
+            obs_feat = critics.obs_features(obs_n)                # state part of layer 1
+            mean0, log_std0 = actor.dist_params(obs_n)            # π_old, pre-tanh
+            if cfg.surrogate == 'v':
+                a_old = torch.tanh(mean0 + noise * torch.exp(log_std0))
+                old_atoms = critics(None, a_old, obs_feat)        # Z(s, a ~ π_old): baselines
+                data_atoms = critics(None, action, obs_feat)      # Z(s_t, a_t)
+
+        def actor_terms() -> tuple[torch.Tensor, ...]:
+            """(a, entropy estimate H, mean, log_std) at the current parameters."""
+            mean, log_std = actor.dist_params(obs_n)
+            u = mean + noise * torch.exp(log_std)                 # reparameterised pre-tanh
+            ent = -squashed_log_prob(u, mean, log_std).mean()
+            return torch.tanh(u), ent, mean, log_std
+
+        def v_values() -> tuple[torch.Tensor, ...]:
+            """V-form X (S,) at the current parameters, plus (mean, log_std)."""
+            _, ent, mean, log_std = actor_terms()
+            logp = actor.log_prob(obs_n, action)
+            ratio = torch.exp((logp - mu_logp).clamp(max=math.log(cfg.rho_clip)))
+            x = self._v_surrogate_values(ratio, data_atoms, old_atoms)
+            return torch.cat([x[:1] + beta * ent, x[1:]]), mean, log_std
+
+        # --- g = ∇J and b_k = ∇F_k: one backward for all K + 1 -------------------------------
+        if cfg.surrogate == 'q':
+            a, ent, _, _ = actor_terms()
+            # per-signal action gradients: each signal's critics see their own copy of a
+            a_rep = a.detach().unsqueeze(0).expand(s, n, self.act_dim).contiguous()
+            a_rep.requires_grad_(True)
+            x = self._surrogate_values(critics(None, a_rep, obs_feat))              # (S,)
+            (grad_a,) = torch.autograd.grad(x.sum(), a_rep)                         # (S, N, A)
+            # chain rule through the actor with S cotangents at once (+ β∇H for J)
+            ent_cot = torch.zeros(s, dtype=ent.dtype, device=self.device)
+            ent_cot[0] = beta
+            grads = torch.autograd.grad([a, ent], params, grad_outputs=[grad_a, ent_cot],
+                                        is_grads_batched=True)
+            x_now = torch.cat([x[:1].detach() + beta * ent.detach(), x[1:].detach()])
+            x_old = x_now                                         # ψ = ψ_old here
+        else:
+            x, _, _ = v_values()
+            eye = torch.eye(s, dtype=x.dtype, device=x.device)
+            grads = torch.autograd.grad(x, params, grad_outputs=eye, is_grads_batched=True,
+                                        allow_unused=True)
+            grads = tuple(gr if gr is not None else torch.zeros(s, *p.shape, device=self.device)
+                          for gr, p in zip(grads, params))
+            x_now = x.detach()
+            with torch.no_grad():                                 # X at π_old (Q form)
+                x_old = self._surrogate_values(old_atoms)
+                x_old[0] += beta * actor_terms()[1]
+        jac = torch.cat([gr.reshape(s, -1) for gr in grads], dim=1)               # (S, P)
+        # surrogates [X(ψ) − γ·X(ψ_old)]/(1 − γ): gradients ∇X/(1 − γ)
+        g = jac[0] / (1.0 - gamma)                                                  # (P,)
+        b_mat = jac[1:].t().contiguous() / (1.0 - gamma)                            # (P, K)
+        j0 = float((x_now[0] - gamma * x_old[0]) / (1.0 - gamma))
+        f0 = ((x_now[1:] - gamma * x_old[1:]) / (1.0 - gamma)).double().cpu().numpy()
+
+        def evaluate(flat_params: torch.Tensor) -> tuple[float, np.ndarray, float]:
+            """Real J, F_k (K,) and mean KL(π_old‖π) at the given flat parameters."""
+            vector_to_parameters(flat_params, params)
+            with torch.no_grad():
+                if cfg.surrogate == 'q':
+                    a, ent, mean, log_std = actor_terms()
+                    x = self._surrogate_values(critics(None, a, obs_feat))
+                    x = torch.cat([x[:1] + beta * ent, x[1:]])
+                else:
+                    x, mean, log_std = v_values()
+                kl = gaussian_kl(mean0, log_std0, mean, log_std).mean()
+            j = (x[0] - gamma * x_old[0]) / (1.0 - gamma)
+            f = (x[1:] - gamma * x_old[1:]) / (1.0 - gamma)
+            return float(j), f.double().cpu().numpy(), float(kl)
+
+        return PolicySurrogates(g=g.detach(), B=b_mat.detach(), J0=j0, F0=f0,
+                                params0=parameters_to_vector(params).detach().clone(),
+                                evaluate=evaluate)
+
+    def _policy_step(self, obs_n: torch.Tensor, action: torch.Tensor,
+                     mu_logp: torch.Tensor) -> dict[str, float]:
+        """Trust-region step on the surrogates + line search; then the entropy coefficient."""
+        cfg = self.cfg
+        actor, critics = self.actor, self.critics
+        params = list(actor.parameters())
+        noise = torch.randn(obs_n.shape[0], self.act_dim,
+                            generator=self._gen).to(self.device)   # ε fixed for the update
+        d = np.asarray(cfg.d, dtype=np.float64)
         for p in critics.parameters():
             p.requires_grad_(False)
         try:
-            with torch.no_grad():
-                obs_feat = critics.obs_features(obs_n)            # state part of layer 1
-                mean0, log_std0 = actor.dist_params(obs_n)        # π_old, pre-tanh
-                if cfg.surrogate == 'v':
-                    a_old = torch.tanh(mean0 + noise * torch.exp(log_std0))
-                    old_atoms = critics(None, a_old, obs_feat)    # Z(s, a ~ π_old): baselines
-                    data_atoms = critics(None, action, obs_feat)  # Z(s_t, a_t)
-
-            def actor_terms() -> tuple[torch.Tensor, ...]:
-                """(a, entropy estimate H, mean, log_std) at the current parameters."""
-                mean, log_std = actor.dist_params(obs_n)
-                u = mean + noise * torch.exp(log_std)             # reparameterised pre-tanh
-                ent = -squashed_log_prob(u, mean, log_std).mean()
-                return torch.tanh(u), ent, mean, log_std
-
-            def v_values() -> tuple[torch.Tensor, ...]:
-                """V-form X (S,) at the current parameters, plus (mean, log_std)."""
-                _, ent, mean, log_std = actor_terms()
-                logp = actor.log_prob(obs_n, action)
-                ratio = torch.exp((logp - mu_logp).clamp(max=math.log(cfg.rho_clip)))
-                x = self._v_surrogate_values(ratio, data_atoms, old_atoms)
-                return torch.cat([x[:1] + beta * ent, x[1:]]), mean, log_std
-
-            # --- g = ∇J and b_k = ∇F_k: one backward for all K + 1 ----------------------------
-            if cfg.surrogate == 'q':
-                a, ent, _, _ = actor_terms()
-                # per-signal action gradients: each signal's critics see their own copy of a
-                a_rep = a.detach().unsqueeze(0).expand(s, n, self.act_dim).contiguous()
-                a_rep.requires_grad_(True)
-                x = self._surrogate_values(critics(None, a_rep, obs_feat))          # (S,)
-                (grad_a,) = torch.autograd.grad(x.sum(), a_rep)                     # (S, N, A)
-                # chain rule through the actor with S cotangents at once (+ β∇H for J)
-                ent_cot = torch.zeros(s, dtype=ent.dtype, device=self.device)
-                ent_cot[0] = beta
-                grads = torch.autograd.grad([a, ent], params, grad_outputs=[grad_a, ent_cot],
-                                            is_grads_batched=True)
-                x_now = torch.cat([x[:1].detach() + beta * ent.detach(), x[1:].detach()])
-                x_old = x_now                                     # ψ = ψ_old here
-            else:
-                x, _, _ = v_values()
-                eye = torch.eye(s, dtype=x.dtype, device=x.device)
-                grads = torch.autograd.grad(x, params, grad_outputs=eye, is_grads_batched=True,
-                                            allow_unused=True)
-                grads = [gr if gr is not None else torch.zeros(s, *p.shape, device=self.device)
-                         for gr, p in zip(grads, params)]
-                x_now = x.detach()
-                with torch.no_grad():                             # X at π_old (Q form)
-                    x_old = self._surrogate_values(old_atoms)
-                    x_old[0] += beta * actor_terms()[1]
-            jac = torch.cat([gr.reshape(s, -1) for gr in grads], dim=1)           # (S, P)
-            # surrogates [X(ψ) − γ·X(ψ_old)]/(1 − γ): gradients ∇X/(1 − γ)
-            g = jac[0] / (1.0 - gamma)                                              # (P,)
-            b_mat = jac[1:].t() / (1.0 - gamma)                                     # (P, K)
-            j0 = float((x_now[0] - gamma * x_old[0]) / (1.0 - gamma))
-            f0 = ((x_now[1:] - gamma * x_old[1:]) / (1.0 - gamma)).double().cpu().numpy()
-            d = np.asarray(cfg.d, dtype=np.float64)
-
+            sur = self.policy_surrogates(obs_n, action, mu_logp, noise)
             hvp = tr.fisher_vector_product(actor, obs_n, cfg.cg_damping,
                                            subsample=cfg.fisher_subsample, generator=self._gen)
-            step = tr.policy_direction(g.detach(), b_mat.detach(), f0, d, hvp,
-                                       cfg.trust_region_eps, cfg.zeta, cfg.cg_iters)
-
-            def evaluate(flat_params: torch.Tensor) -> tuple[float, np.ndarray, float]:
-                """Real J, F_k (K,) and mean KL(π_old‖π) at the given flat parameters."""
-                vector_to_parameters(flat_params, params)
-                with torch.no_grad():
-                    if cfg.surrogate == 'q':
-                        a, ent, mean, log_std = actor_terms()
-                        x = self._surrogate_values(critics(None, a, obs_feat))
-                        x = torch.cat([x[:1] + beta * ent, x[1:]])
-                    else:
-                        x, mean, log_std = v_values()
-                    kl = gaussian_kl(mean0, log_std0, mean, log_std).mean()
-                j = (x[0] - gamma * x_old[0]) / (1.0 - gamma)
-                f = (x[1:] - gamma * x_old[1:]) / (1.0 - gamma)
-                return float(j), f.double().cpu().numpy(), float(kl)
-
-            result = tr.line_search(params0, step.direction.detach(), evaluate, j0, f0, step.c,
-                                    step.kind, cfg.trust_region_eps, cfg.line_search_decay,
-                                    cfg.line_search_max_iters, d=d)
+            step = tr.policy_direction(sur.g, sur.B, sur.F0, d, hvp, cfg.trust_region_eps,
+                                       cfg.zeta, cfg.cg_iters)
+            result = tr.line_search(sur.params0, step.direction.detach(), sur.evaluate, sur.J0,
+                                    sur.F0, step.c, step.kind, cfg.trust_region_eps,
+                                    cfg.line_search_decay, cfg.line_search_max_iters, d=d)
             vector_to_parameters(result.params, params)
         finally:
             for p in critics.parameters():
@@ -519,13 +548,12 @@ class SDAC:
             loss.backward()
             self.beta_opt.step()
 
-        stats['J'] = j0
-        stats['J_new'] = float(result.J)
+        stats: dict[str, float] = {'J': sur.J0, 'J_new': float(result.J)}
         for k in range(self.num_costs):
-            stats[f'F/{k}'] = float(f0[k])
+            stats[f'F/{k}'] = float(sur.F0[k])
             stats[f'F_new/{k}'] = float(np.asarray(result.F)[k])
             stats[f'd/{k}'] = float(d[k])
-            stats[f'c/{k}'] = float(np.asarray(step.c)[k]) if len(step.c) else math.nan
+            stats[f'c/{k}'] = float(np.asarray(step.c)[k])
         stats['kl'] = float(result.kl)
         for kind in STEP_KINDS:
             stats[f'step/{kind}'] = 1.0 if step.kind == kind else 0.0
@@ -534,7 +562,7 @@ class SDAC:
         stats['line_search/step_fraction'] = float(result.step_fraction)
         stats['entropy'] = entropy
         stats['beta'] = self.beta
-        stats['grad_norm/g'] = float(g.norm())
+        stats['grad_norm/g'] = float(sur.g.norm())
         return stats
 
     # --- export -------------------------------------------------------------------------------

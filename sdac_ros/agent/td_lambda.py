@@ -6,7 +6,9 @@ Shapes: B segments × L steps, S signals (reward + K costs), A next-state atoms 
 Per step, backwards over t = L−1 … 0 (0-based; the paper's T … 1):
 1. one-step target  Ẑ¹_t = r_t + (1 − term_t)·γ·Z(s_{t+1}, a'),  weight 1 − λ;
 2. mix with (Ẑ^tot_t, w_tot), sort the atoms, accumulate the weights into a CDF, read off
-   M' quantiles at τ_j = (j + 0.5)/M'  →  Ẑ^proj_t;
+   M' quantiles at τ_j = (j + 0.5)/M'  →  Ẑ^proj_t. Where the CDF steps exactly at τ_j (e.g.
+   equal weights: λ = 0.5, ρ = 1) any value between the two atoms is a quantile; we take the
+   midpoint, since always taking the lower one biases the targets downwards step after step;
 3. Ẑ^tot_{t−1} = r_{t−1} + (1 − term_{t−1})·γ·Ẑ^proj_t,
    w_tot ← λ·ρ_t·(1 − done_{t−1})·(1 − λ + w_tot).
 Bootstrapping is cut only at a true termination; the trace is cut at any episode end
@@ -26,6 +28,11 @@ def target_taus(n: int, dtype: torch.dtype = torch.float32,
                 device: torch.device | str | None = None) -> torch.Tensor:
     """Quantile levels τ_j = (j + 0.5)/n, shape (n,)."""
     return (torch.arange(n, dtype=dtype, device=device) + 0.5) / n
+
+
+def _tie_tolerance(dtype: torch.dtype) -> float:
+    """CDF values within this of a quantile level τ_j count as a tie (rounding of cumsum)."""
+    return 64.0 * torch.finfo(dtype).eps
 
 
 def _check(rewards: torch.Tensor, next_values: torch.Tensor, rho: torch.Tensor,
@@ -75,6 +82,7 @@ def td_lambda_targets(rewards: torch.Tensor, next_atoms: torch.Tensor, rho: torc
     # one-step targets of all steps at once: Ẑ¹_t = r_t + γ(1 − term_t)Z'   (B, L, S, A)
     z1_all = rewards.unsqueeze(-1) + keep[:, :, None, None] * next_atoms
     taus = target_taus(m_out, dt, dev).expand(b, s, m_out).contiguous()   # (B, S, M')
+    tol = _tie_tolerance(dt)
     w1_atom = (1.0 - lam) / a1                                   # weight of each Ẑ¹ atom
     out = torch.empty(b, l, s, m_out, dtype=dt, device=dev)
     z_tot = z1_all[:, l - 1]                                     # Ẑ^tot_T = Ẑ¹_T
@@ -94,9 +102,11 @@ def td_lambda_targets(rewards: torch.Tensor, next_atoms: torch.Tensor, rho: torc
         # sort the atoms, CDF from the accumulated weights
         sorted_atoms, order = torch.sort(atoms, dim=-1)
         cdf = torch.cumsum(torch.gather(weights, -1, order), dim=-1) / total[:, None, None]
-        # quantile τ_j: the first atom whose CDF reaches τ_j
-        idx = torch.searchsorted(cdf, taus).clamp_max_(a1 + a2 - 1)
-        z_proj = torch.gather(sorted_atoms, -1, idx)             # (B, S, M')
+        # quantile τ_j: the first atom whose CDF reaches τ_j; where the CDF steps exactly at
+        # τ_j (a tie), the midpoint between that atom and the next one
+        lo = torch.searchsorted(cdf, taus - tol).clamp_max_(a1 + a2 - 1)
+        hi = torch.searchsorted(cdf, taus + tol, side='right').clamp_max_(a1 + a2 - 1)
+        z_proj = 0.5 * (torch.gather(sorted_atoms, -1, lo) + torch.gather(sorted_atoms, -1, hi))
         out[:, t] = z_proj
         if t > 0:
             # Ẑ^tot_{t−1} = r_{t−1} + γ(1 − term_{t−1})Ẑ^proj_t
@@ -152,6 +162,7 @@ def td_lambda_targets_reference(rewards, next_atoms, rho, terminated, done, gamm
     done = np.asarray(done, dtype=bool)
     b, l, s, a1 = z.shape
     m_out = a1 if n_target_atoms is None else int(n_target_atoms)
+    tol = _tie_tolerance(torch.float64)
     out = np.zeros((b, l, s, m_out))
     for i in range(b):
         for k in range(s):
@@ -171,10 +182,13 @@ def td_lambda_targets_reference(rewards, next_atoms, rho, terminated, done, gamm
                 proj = []
                 for j in range(m_out):
                     tau = (j + 0.5) / m_out
-                    n = 0
-                    while n < len(pairs) - 1 and cdf[n] < tau:
+                    n = 0                        # first atom with CDF ≥ τ
+                    while n < len(pairs) - 1 and cdf[n] < tau - tol:
                         n += 1
-                    proj.append(pairs[n][0])
+                    n2 = n                       # first atom with CDF > τ (differs on a tie)
+                    while n2 < len(pairs) - 1 and cdf[n2] <= tau + tol:
+                        n2 += 1
+                    proj.append(0.5 * (pairs[n][0] + pairs[n2][0]))
                 out[i, t, k] = proj
                 if t > 0:
                     z_tot = [r[i, t - 1, k] + (0.0 if term[i, t - 1] else gamma) * x

@@ -327,8 +327,11 @@ class PolicyNode(Node):
     # ------------------------------------------------------------------ callbacks: input
     def _on_cmd_vel(self, msg: Twist) -> None:
         check = msgs.twist_to_command(msg, self.ranges, self.p['out_of_range'])
-        if check.reason:
-            self.counts['cmd_vel_dropped' if check.dropped else 'cmd_vel_clamped'] += 1
+        if check.dropped:                   # one throttle per call site: two call sites
+            self.counts['cmd_vel_dropped'] += 1
+            self.get_logger().warning(check.reason, throttle_duration_sec=1.0)
+        elif check.reason:
+            self.counts['cmd_vel_clamped'] += 1
             self.get_logger().warning(check.reason, throttle_duration_sec=1.0)
         if check.command is not None:
             self.command = check.command

@@ -30,6 +30,7 @@ import signal
 import sys
 import time
 from collections import deque
+from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -49,7 +50,8 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
     'num_envs': ('local: robots simulated in lockstep in-process', (1, 65536)),
     'num_threads': ('native threads for MuJoCo stepping and torch', (1, 1024)),
     'total_steps': ('environment steps (all robots / actors) to train for', (0, 2**62)),
-    'run_dir': ('folder of checkpoint.safetensors, progress.csv, eval.csv', None),
+    'run_dir': ("folder of checkpoint.safetensors, progress.csv, eval.csv; '' = "
+                'runs/<robot>', None),
     'seed': ('seed of the agent, the episodes and the evaluation', (0, 2**31 - 1)),
     'device': ("torch device: 'auto' (CUDA when present), 'cpu', 'cuda' or 'cuda:<i>'", None),
     'eval_every': ('local: environment steps between evaluations (0 = never)', (0, 2**62)),
@@ -94,6 +96,7 @@ def parameter_defaults() -> dict[str, Any]:
     for name in TRAIN_PARAMETERS:
         value = getattr(base, name)
         out[name] = _dump_mapping(value) if name in _STRING_MAPPINGS else value
+    out['run_dir'] = ''
     out.update({name: default for name, (default, _, _) in NODE_PARAMETERS.items()})
     return out
 
@@ -149,6 +152,10 @@ def train_config_from_params(values: Mapping[str, Any]):
         if name in _STRING_MAPPINGS:
             value = parse_mapping(name, value) if isinstance(value, str) else dict(value)
         kwargs[name] = value
+    if not kwargs.get('run_dir'):
+        # runs/<robot name>: the file stem when the robot is given as a YAML path
+        robot = str(kwargs.get('robot', TrainConfig().robot))
+        kwargs['run_dir'] = str(Path('runs') / Path(robot).stem)
     return TrainConfig(**kwargs)
 
 

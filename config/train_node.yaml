@@ -1,0 +1,31 @@
+# train_node parameters (sdac_ros/nodes/train_node.py declares each with a description and
+# range; the training fields are those of sdac_ros/training/config.py:TrainConfig).
+/**:
+  ros__parameters:
+    # --- the training run (TrainConfig) ---
+    robot: mini_cheetah          # config/robots/<robot>.yaml (or a path to a robot YAML)
+    preset: fast                 # SDAC hyperparameters: fast | paper
+    sdac: '{}'                   # SDACConfig overrides: '{batch_size: 2000}' or 'batch_size=2000'
+    task: '{}'                   # TaskConfig overrides, same forms
+    num_envs: 16                 # local: robots in the in-process fleet
+    num_threads: 2               # MuJoCo rollout threads and torch threads
+    total_steps: 2000000         # environment steps (all robots / actors)
+    run_dir: ''                  # '' = runs/<robot>: checkpoint, progress.csv, eval.csv
+    seed: 0
+    device: auto                 # auto | cpu | cuda | cuda:<i>
+    eval_every: 100000           # local: env steps between evaluations (0 = never)
+    eval_episodes: 20
+    checkpoint_every: 1          # local: episode rounds; topic: updates between checkpoints
+    resume: true                 # continue from run_dir/checkpoint.safetensors if present
+    collector: local             # local (in-process fleet) | topic (/sdac/transitions)
+    tensorboard: false           # also TensorBoard scalars in run_dir/tb
+    # --- the node ---
+    num_streams: 16              # topic: most actors (one replay stream each)
+    transitions_topic: /sdac/transitions
+    weights_topic: /sdac/policy_weights
+    queue_depth: 1000            # topic: reliable subscription depth (messages = chunks)
+    update_period: 0.05          # topic: s (wall) between update checks
+    diagnostics_period: 1.0      # s (wall) between /diagnostics (local: every round)
+    progress_period: 10.0        # topic: s (wall) between progress lines
+    stats_window: 10000          # topic: transitions the reward / cost rates average over
+    exit_when_done: true         # shut down after total_steps
