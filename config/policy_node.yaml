@@ -19,6 +19,7 @@
     # vx_range: [-1.0, 2.0]      # /cmd_vel limits; default: the robot's training ranges
     # vy_range: [0.0, 0.0]
     # wz_range: [-0.5, 0.5]
+    task: '{}'                   # TaskConfig overrides the policy was trained with (YAML map)
     collect: false               # publish transitions on /sdac/transitions
     actor_id: 0                  # actor id in the transitions layout
     chunk_length: 50             # transitions per message

@@ -38,7 +38,6 @@ from rosgraph_msgs.msg import Clock
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock as Clock_
 from rclpy.clock import ClockType
-import rclpy.executors
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -116,10 +115,13 @@ def _doubles(values: np.ndarray) -> array.array:
     return array.array('d', np.ascontiguousarray(values, dtype=np.float64).tobytes())
 
 
-def joint_state_msg(state: RobotState, i: int, stamp: Time,
-                    joint_names: Sequence[str]) -> JointState:
-    """/joint_states of robot i: position (rad), velocity (rad/s), effort (N·m)."""
-    msg = JointState()
+def joint_state_msg(state: RobotState, i: int, stamp: Time, joint_names: Sequence[str],
+                    out: JointState | None = None) -> JointState:
+    """/joint_states of robot i: position (rad), velocity (rad/s), effort (N·m).
+
+    `out`: a message to fill in place of a new one (message construction is slow in Python).
+    """
+    msg = JointState() if out is None else out
     msg.header.stamp = stamp
     msg.name = list(joint_names)
     msg.position = _doubles(_finite('joint_pos', state.joint_pos[i]))
@@ -128,9 +130,10 @@ def joint_state_msg(state: RobotState, i: int, stamp: Time,
     return msg
 
 
-def imu_msg(state: RobotState, i: int, stamp: Time, frame_id: str = 'base_link') -> Imu:
+def imu_msg(state: RobotState, i: int, stamp: Time, frame_id: str = 'base_link',
+            out: Imu | None = None) -> Imu:
     """/imu/data of robot i: orientation world ← base (x, y, z, w), angular velocity (base)."""
-    msg = Imu()
+    msg = Imu() if out is None else out
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     w, x, y, z = _finite('base_quat', state.base_quat[i])      # (w, x, y, z) → ROS (x, y, z, w)
@@ -142,9 +145,9 @@ def imu_msg(state: RobotState, i: int, stamp: Time, frame_id: str = 'base_link')
 
 
 def odom_msg(state: RobotState, i: int, stamp: Time, odom_frame: str = 'odom',
-             base_frame: str = 'base_link') -> Odometry:
+             base_frame: str = 'base_link', out: Odometry | None = None) -> Odometry:
     """/odom of robot i: pose in the odom frame, twist in the child (base) frame."""
-    msg = Odometry()
+    msg = Odometry() if out is None else out
     msg.header.stamp = stamp
     msg.header.frame_id = odom_frame
     msg.child_frame_id = base_frame
@@ -161,7 +164,8 @@ def odom_msg(state: RobotState, i: int, stamp: Time, odom_frame: str = 'odom',
 
 
 def foot_contacts_msg(state: RobotState, i: int, stamp: Time, foot_names: Sequence[str],
-                      foot_force: np.ndarray | None = None) -> JointState:
+                      foot_force: np.ndarray | None = None,
+                      out: JointState | None = None) -> JointState:
     """/foot_contacts of robot i: position 1.0/0.0 = contact, effort = normal force (N).
 
     `foot_force` (n_legs,) N; None leaves effort empty (force unknown).
@@ -170,7 +174,7 @@ def foot_contacts_msg(state: RobotState, i: int, stamp: Time, foot_names: Sequen
     if contact.shape != (len(foot_names),):
         raise ValueError(f'foot_contact has shape {contact.shape}, expected '
                          f'({len(foot_names)},) for feet {list(foot_names)}')
-    msg = JointState()
+    msg = JointState() if out is None else out
     msg.header.stamp = stamp
     msg.name = list(foot_names)
     msg.position = _doubles(contact)
@@ -179,21 +183,28 @@ def foot_contacts_msg(state: RobotState, i: int, stamp: Time, foot_names: Sequen
         if force.shape != contact.shape:
             raise ValueError(f'foot_force has shape {force.shape}, expected {contact.shape}')
         msg.effort = _doubles(force)
+    else:
+        msg.effort = array.array('d')
     return msg
 
 
 def state_to_msgs(state: RobotState, i: int, stamp: Time, joint_names: Sequence[str],
                   foot_names: Sequence[str], foot_force: np.ndarray | None = None,
-                  odom_frame: str = 'odom', base_frame: str = 'base_link') -> StateMsgs:
-    """The four state messages of robot i of a batched `RobotState`, all with one stamp."""
+                  odom_frame: str = 'odom', base_frame: str = 'base_link',
+                  out: StateMsgs | None = None) -> StateMsgs:
+    """The four state messages of robot i of a batched `RobotState`, all with one stamp.
+
+    `out`: messages to fill in place (a publisher may reuse them: publish() serialises).
+    """
     if state.joint_pos.shape[1] != len(joint_names):
         raise ValueError(f'state has {state.joint_pos.shape[1]} joints, '
                          f'{len(joint_names)} names given')
+    js, imu, odom, feet = out if out is not None else (None, None, None, None)
     return StateMsgs(
-        joint_state_msg(state, i, stamp, joint_names),
-        imu_msg(state, i, stamp, base_frame),
-        odom_msg(state, i, stamp, odom_frame, base_frame),
-        foot_contacts_msg(state, i, stamp, foot_names, foot_force),
+        joint_state_msg(state, i, stamp, joint_names, js),
+        imu_msg(state, i, stamp, base_frame, imu),
+        odom_msg(state, i, stamp, odom_frame, base_frame, odom),
+        foot_contacts_msg(state, i, stamp, foot_names, foot_force, feet),
     )
 
 
@@ -389,7 +400,8 @@ class SimBridgeNode(Node):
         self.unstable_count = 0
         self.paused = False
         self._fallen = False
-        self._last_msgs: StateMsgs | None = None
+        self._last_msgs: StateMsgs | None = None     # reused for every state (and heartbeats)
+        self._clock_msg = Clock()
         self._last_publish = time.monotonic()
 
         self.pub_js = self.create_publisher(JointState, 'joint_states', STATE_QOS)
@@ -514,7 +526,7 @@ class SimBridgeNode(Node):
         force = self.probe.update(np.asarray(self.fleet.qpos)[0], np.asarray(self.fleet.qvel)[0],
                                   self.targets)
         msgs = state_to_msgs(state, 0, stamp, self.joint_names, self.foot_names, force,
-                             self.odom_frame, self.base_frame)
+                             self.odom_frame, self.base_frame, out=self._last_msgs)
         self._last_msgs = msgs
         self._send(msgs)
         if self.viewer is not None:
@@ -525,7 +537,8 @@ class SimBridgeNode(Node):
 
     def _send(self, msgs: StateMsgs) -> None:
         """/clock and the command first, /joint_states last (the policy acts on it)."""
-        self.pub_clock.publish(Clock(clock=msgs.joint_states.header.stamp))
+        self._clock_msg.clock = msgs.joint_states.header.stamp
+        self.pub_clock.publish(self._clock_msg)
         if self.pub_cmd is not None:
             self.pub_cmd.publish(command_to_twist(self.command))
         self.pub_odom.publish(msgs.odom)
@@ -619,26 +632,12 @@ class SimBridgeNode(Node):
 
 
 def spin_node(node: Node) -> None:
-    """Spin `node` until shutdown with the events executor where rclpy has it (far less
-    Python work per callback than the wait-set executor, which matters in lockstep), else the
-    single-threaded executor. SDAC_ROS_EXECUTOR=single forces the latter."""
-    executor = None
-    if os.environ.get('SDAC_ROS_EXECUTOR', 'events') == 'events':
-        try:
-            from rclpy.experimental import EventsExecutor
-            executor = EventsExecutor(context=node.context)
-        except (ImportError, AttributeError):   # an rclpy without the events executor
-            executor = None
-    if executor is None:
-        executor = rclpy.executors.SingleThreadedExecutor(context=node.context)
-    executor.add_node(node)
-    try:
-        # spin_once in a loop: this rclpy's EventsExecutor.spin() does not dispatch timers
-        while node.context.ok():
-            executor.spin_once(timeout_sec=0.1)
-    finally:
-        executor.remove_node(node)
-        executor.shutdown()
+    """Spin `node` with a single-threaded executor until shutdown (SIGINT / SIGTERM).
+
+    (rclpy.experimental.EventsExecutor would cut the Python work per callback, but in this
+    Jazzy rclpy its spin() does not dispatch timers and it does not stop on SIGINT.)
+    """
+    rclpy.spin(node)
 
 
 def main(args=None) -> None:
@@ -650,6 +649,9 @@ def main(args=None) -> None:
         spin_node(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:        # rclpy.RCLError
+        if rclpy.ok():          # a real error, not a publish cut short by Ctrl-C / SIGTERM
+            raise
     finally:
         if node is not None:
             node.destroy_node()

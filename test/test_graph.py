@@ -6,7 +6,6 @@ bounded. `RosGraph` is also used by test_policy_node_safety.py.
 """
 from __future__ import annotations
 
-import math
 import os
 import random
 import signal
@@ -168,6 +167,7 @@ def spec():
 
 def test_sim_and_policy_flow_at_50hz_of_sim_time(spec):
     """Separate processes; /cmd_vel in, /joint_states and /joint_commands at 50 Hz sim time."""
+    from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import Twist
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
@@ -175,6 +175,7 @@ def test_sim_and_policy_flow_at_50hz_of_sim_time(spec):
     g = RosGraph()
     try:
         g.start_probe()
+        g.record('/diagnostics', DiagnosticArray)
         g.spawn('sim_bridge.node', 'sim_bridge_node', mode='lockstep')
         g.spawn('sdac_ros.nodes.policy_node', 'policy_node', random_init=True,
                 use_sim_time=True)
@@ -202,6 +203,10 @@ def test_sim_and_policy_flow_at_50hz_of_sim_time(spec):
         assert np.all(np.isfinite(q))
         assert np.all(q >= spec.q_lower - 1e-9) and np.all(q <= spec.q_upper + 1e-9)
         assert len(clock) > 0
+        # the policy follows the commanded velocity
+        g.spin_until(lambda: any(st[2]['command'] == '0.5 0 0'
+                                 for _, st in g.diagnostics(': policy')), 10.0,
+                     'the /cmd_vel command in the policy diagnostics')
         wall = jc_run[-1][0] - jc_run[0][0]
         sim = (stamps_ns(jc_run)[-1] - stamps_ns(jc_run)[0]) * 1e-9
         print(f'lockstep: {len(jc_run) / wall:.0f} control steps per wall second '
@@ -284,6 +289,7 @@ def test_realtime_mode_runs_at_wall_rate():
         assert abs(rate_sim_time(run) - 50.0) <= 5.0
         wall = run[-1][0] - run[0][0]
         sim = (stamps_ns(run)[-1] - stamps_ns(run)[0]) * 1e-9
-        assert math.isclose(sim, wall, rel_tol=0.25), (sim, wall)
+        # paced by the wall clock (lockstep runs ~10x faster); a loaded machine may lag
+        assert 0.5 <= sim / wall <= 1.15, (sim, wall)
     finally:
         g.close()

@@ -243,3 +243,17 @@ def test_diagnostics_round_trip():
                                                 {'missing_s': '0.5', 'mode': 'safe_stand'})}
     with pytest.raises(ValueError, match='level'):
         m.diagnostic_status('x', 'loud', '')
+
+
+def test_state_to_msgs_reuses_messages():
+    """Filling existing messages gives the same messages as building new ones."""
+    a, b = _state(seed=3), _state(seed=4)
+    stamp = m.time_msg(40_000_000)
+    reused = m.state_to_msgs(a, 0, m.time_msg(0), JOINTS, FEET, np.ones(4))
+    filled = m.state_to_msgs(b, 1, stamp, JOINTS, FEET, None, out=reused)
+    fresh = m.state_to_msgs(b, 1, stamp, JOINTS, FEET, None)
+    assert all(x is y for x, y in zip(filled, reused))
+    assert tuple(filled) == tuple(fresh)
+    q = m.targets_to_msg(np.zeros(12), JOINTS, stamp)
+    assert m.targets_to_msg(np.ones(12), JOINTS, stamp, out=q) is q
+    assert list(q.position) == [1.0] * 12

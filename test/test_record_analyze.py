@@ -389,7 +389,7 @@ def recorded_bag(tmp_path_factory):
         spawn('policy_node', 'sdac_ros.nodes.policy_node', 'random_init:=true',
               'use_sim_time:=true')
         # every topic found, and the policy has been driving the robot for a while
-        _wait_for(lambda: _read(rec_log).count('] recording /') >= 8, 120.0,
+        _wait_for(lambda: _read(rec_log).count(': recording /') >= 8, 120.0,
                   'record_node to subscribe to the 8 topics', procs)
         _wait_for(lambda: 'running the policy' in _read(procs[2][2]), 120.0,
                   'policy_node to run', procs)

@@ -520,16 +520,23 @@ class SDAC:
         d = np.asarray(cfg.d, dtype=np.float64)
         for p in critics.parameters():
             p.requires_grad_(False)
+        times = [time.perf_counter()]
         try:
             sur = self.policy_surrogates(obs_n, action, mu_logp, noise)
+            self._sync()
+            times.append(time.perf_counter())
             hvp = tr.fisher_vector_product(actor, obs_n, cfg.cg_damping,
                                            subsample=cfg.fisher_subsample, generator=self._gen)
             step = tr.policy_direction(sur.g, sur.B, sur.F0, d, hvp, cfg.trust_region_eps,
                                        cfg.zeta, cfg.cg_iters)
+            self._sync()
+            times.append(time.perf_counter())
             result = tr.line_search(sur.params0, step.direction.detach(), sur.evaluate, sur.J0,
                                     sur.F0, step.c, step.kind, cfg.trust_region_eps,
                                     cfg.line_search_decay, cfg.line_search_max_iters, d=d)
             vector_to_parameters(result.params, params)
+            self._sync()
+            times.append(time.perf_counter())
         finally:
             for p in critics.parameters():
                 p.requires_grad_(True)
@@ -563,6 +570,9 @@ class SDAC:
         stats['entropy'] = entropy
         stats['beta'] = self.beta
         stats['grad_norm/g'] = float(sur.g.norm())
+        stats['time/policy_gradients'] = times[1] - times[0]
+        stats['time/policy_direction'] = times[2] - times[1]
+        stats['time/line_search'] = times[3] - times[2]
         return stats
 
     # --- export -------------------------------------------------------------------------------

@@ -146,14 +146,17 @@ def msgs_to_state(joint_states: JointState, imu: Imu, odom: Odometry, foot_conta
 # ---------------------------------------------------------------------------------------------
 # Joint targets → /joint_commands
 # ---------------------------------------------------------------------------------------------
-def targets_to_msg(q_target: np.ndarray, joint_names: Sequence[str], stamp: Time) -> JointState:
-    """/joint_commands: names + target positions (rad); ValueError on NaN/inf or wrong size."""
+def targets_to_msg(q_target: np.ndarray, joint_names: Sequence[str], stamp: Time,
+                   out: JointState | None = None) -> JointState:
+    """/joint_commands: names + target positions (rad); ValueError on NaN/inf or wrong size.
+
+    `out`: a message to fill in place of a new one."""
     q = np.asarray(q_target, dtype=np.float64).reshape(-1)
     if q.shape != (len(joint_names),):
         raise ValueError(f'q_target has {q.size} values for {len(joint_names)} joints')
     if not np.all(np.isfinite(q)):
         raise ValueError(f'q_target contains NaN/inf: {q}')
-    msg = JointState()
+    msg = JointState() if out is None else out
     msg.header.stamp = stamp
     msg.name = list(joint_names)
     msg.position = array.array('d', q.tobytes())

@@ -174,10 +174,15 @@ class PolicyNode(Node):
                 raise ValueError(f'{key}_range must be [lo, hi] with lo <= hi, got {value}')
             self.ranges[key] = (float(value[0]), float(value[1]))
 
+        if p['state_qos'] not in ('reliable', 'best_effort'):
+            raise ValueError(f"state_qos must be 'reliable' or 'best_effort', "
+                             f"got {p['state_qos']!r}")
         self.policy, self.policy_source = self._load(p)
         meta = self._metadata(self.policy)
-        task_overrides = meta.get('task') if isinstance(meta.get('task'), dict) else {}
-        self.task_cfg = TaskConfig(**task_overrides)   # the task settings it was trained with
+        # the task settings the policy was trained with: its metadata, then the parameter
+        overrides = dict(meta['task']) if isinstance(meta.get('task'), dict) else {}
+        overrides.update(_parse_overrides(p['task']))
+        self.task_cfg = TaskConfig(**overrides)
         if meta.get('robot') not in (None, '', spec.name):
             raise ValueError(f"policy {self.policy_source} was trained for robot "
                              f"{meta.get('robot')!r}, this node runs {spec.name!r}")
@@ -276,6 +281,9 @@ class PolicyNode(Node):
                 'zero; 0 = keep the last command', 0.0, 3600.0)),
             'out_of_range': ('clamp', _descriptor(
                 'a /cmd_vel value past its range: clamp or drop', choices=('clamp', 'drop'))),
+            'task': ('{}', _descriptor(
+                "TaskConfig overrides the policy was trained with, a YAML mapping, e.g. "
+                "'{use_trajectory_generator: true}' (merged over the policy's metadata)")),
             'collect': (False, _descriptor(
                 'publish transitions on /sdac/transitions (stochastic actions)')),
             'actor_id': (0, _descriptor('actor id in the transitions layout', 0, 2**31 - 1,
@@ -428,7 +436,7 @@ class PolicyNode(Node):
         return a, logp.reshape(1)
 
     def _publish_targets(self, q_target: np.ndarray, stamp) -> None:
-        msg = msgs.targets_to_msg(q_target, self.joint_names, stamp)
+        msg = msgs.targets_to_msg(q_target, self.joint_names, stamp, out=self._last_cmd_msg)
         self._last_targets = np.asarray(q_target, dtype=np.float64).copy()
         self._last_cmd_msg = msg
         self.pub_cmd.publish(msg)
@@ -624,6 +632,24 @@ class PolicyNode(Node):
             level, text, values, hardware_id=self.spec.name))
 
 
+def _parse_overrides(text: str) -> dict:
+    """A YAML mapping of TaskConfig fields; ValueError on anything else."""
+    import dataclasses
+
+    import yaml
+
+    value = yaml.safe_load(text) if text.strip() else {}
+    if value is None:
+        value = {}
+    if not isinstance(value, dict):
+        raise ValueError(f'task must be a YAML mapping of TaskConfig fields, got {text!r}')
+    known = {f.name for f in dataclasses.fields(TaskConfig)}
+    unknown = sorted(set(value) - known)
+    if unknown:
+        raise ValueError(f'task: unknown TaskConfig fields {unknown}; known: {sorted(known)}')
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in value.items()}
+
+
 def _tensor_shapes(policy) -> dict:
     """name → shape of the policy's tensors."""
     return {k: tuple(v.shape) for k, v in policy.tensors().items()}
@@ -638,6 +664,9 @@ def main(args=None) -> None:
         spin_node(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:        # rclpy.RCLError
+        if rclpy.ok():          # a real error, not a publish cut short by Ctrl-C / SIGTERM
+            raise
     finally:
         if node is not None:
             node.destroy_node()

@@ -11,6 +11,19 @@ from sim_bridge.paths import config_dir
 __all__ = ['main']
 
 
+def parse_assignments(items: list[str], flag: str) -> dict:
+    """['a=1', 'b=true'] → {'a': 1, 'b': True} (values parsed as YAML)."""
+    import yaml
+
+    out = {}
+    for item in items:
+        key, sep, value = item.partition('=')
+        if not sep or not key:
+            raise SystemExit(f'{flag} expects KEY=VALUE, got {item!r}')
+        out[key.strip()] = yaml.safe_load(value)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     from sdac_ros.training import TrainConfig, Trainer, format_progress
 
@@ -23,12 +36,20 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--num-envs', dest='num_envs', type=int)
     p.add_argument('--device'), p.add_argument('--eval-every', dest='eval_every', type=int)
     p.add_argument('--no-resume', dest='resume', action='store_false', default=None)
+    p.add_argument('--task', dest='task_set', action='append', default=[], metavar='KEY=VALUE',
+                   help='override a TaskConfig field (YAML value), e.g. '
+                        'use_trajectory_generator=true; repeatable')
+    p.add_argument('--sdac', dest='sdac_set', action='append', default=[], metavar='KEY=VALUE',
+                   help='override an SDACConfig field of the preset, e.g. critic_epochs=5')
     args = vars(p.parse_args(argv))
     path = args.pop('config')
+    task_set, sdac_set = args.pop('task_set'), args.pop('sdac_set')
     if args.get('robot') and not args.get('run_dir'):
         args['run_dir'] = f"runs/{args['robot']}"
     logging.basicConfig(level=logging.INFO, format='%(levelname)s %(name)s: %(message)s')
     cfg = TrainConfig.from_yaml(path, **args)
+    cfg.task.update(parse_assignments(task_set, '--task'))
+    cfg.sdac.update(parse_assignments(sdac_set, '--sdac'))
     trainer = Trainer(cfg)
     print(f'sdac-train: {cfg.robot}, preset {cfg.preset}, {cfg.num_envs} envs, '
           f'{cfg.total_steps:,d} steps -> {cfg.run_dir} (resumed at {trainer.steps:,d})',

@@ -21,6 +21,7 @@ from typing import Any, Iterator
 import numpy as np
 import torch
 
+from sdac_ros.agent import checkpoint
 from sdac_ros.training.config import TrainConfig
 
 __all__ = ['Trainer', 'build_sdac_config']
@@ -42,26 +43,33 @@ def build_sdac_config(cfg: TrainConfig, num_costs_limits=None):
 
 
 class CsvLog:
-    """Append-only CSV log; the header is fixed by the first row written."""
+    """CSV log; a row with new fields rewrites the (small) file with the wider header."""
 
     def __init__(self, path: Path):
         self.path = path
-        self._fields: list[str] | None = None
+        self._rows: list[dict[str, Any]] = []
+        self._fields: list[str] = []
         if path.is_file():
-            with open(path) as f:
-                header = f.readline().strip()
-            self._fields = header.split(',') if header else None
+            with open(path, newline='') as f:
+                reader = csv.DictReader(f)
+                self._fields = list(reader.fieldnames or [])
+                self._rows = list(reader)
 
     def write(self, row: dict[str, Any]) -> None:
         flat = {k: v for k, v in row.items() if isinstance(v, (int, float, str, bool))}
-        new = self._fields is None
-        if new:
-            self._fields = list(flat)
-        with open(self.path, 'a', newline='') as f:
-            w = csv.DictWriter(f, fieldnames=self._fields, extrasaction='ignore')
-            if new:
+        self._rows.append(flat)
+        new = [k for k in flat if k not in self._fields]
+        if new or not self.path.is_file():
+            self._fields += new
+            tmp = self.path.with_suffix('.tmp')
+            with open(tmp, 'w', newline='') as f:
+                w = csv.DictWriter(f, fieldnames=self._fields, extrasaction='ignore')
                 w.writeheader()
-            w.writerow(flat)
+                w.writerows(self._rows)
+            tmp.replace(self.path)
+        else:
+            with open(self.path, 'a', newline='') as f:
+                csv.DictWriter(f, fieldnames=self._fields, extrasaction='ignore').writerow(flat)
 
 
 class Trainer:
@@ -102,7 +110,10 @@ class Trainer:
         ckpt = self.run_dir / CHECKPOINT
         if cfg.resume and ckpt.is_file():
             self.agent = SDAC.load(ckpt, device=cfg.device)
-            self._restore_trainer_state(SDAC.read_metadata(ckpt).get('trainer', '{}'))
+            _, meta = checkpoint.load_file(ckpt)
+            if 'trainer' not in meta:
+                raise checkpoint.CheckpointError(f'{ckpt}: no trainer state in the checkpoint')
+            self._restore_trainer_state(meta['trainer'])
             log.info('resumed from %s at %d steps', ckpt, self.steps)
         else:
             self.agent = SDAC(obs_dim, act_dim, num_costs, self.sdac_cfg, num_streams=streams,
@@ -135,13 +146,14 @@ class Trainer:
     def save_checkpoint(self) -> Path:
         """Atomic: the previous checkpoint stays loadable until the new one is complete."""
         path = self.run_dir / CHECKPOINT
-        self.agent.save(path, metadata={'trainer': self._trainer_state()})
+        tensors, meta = self.agent.state(include_replay=True)
+        meta['trainer'] = self._trainer_state()
+        checkpoint.save_file(path, tensors, meta)
         return path
 
     def policy_bytes(self) -> bytes:
         from sdac_ros.agent import Policy
-        return Policy.from_tensors(self.agent.export_policy(),
-                                   metadata=self.policy_metadata()).to_bytes()
+        return Policy.from_tensors(self.agent.export_policy()).to_bytes()
 
     def policy_metadata(self) -> dict[str, Any]:
         return {'robot': self.spec.name, 'preset': self.cfg.preset, 'steps': self.steps,

@@ -1,0 +1,217 @@
+"""The SDAC agent: input guards, acting, the update and its policy-step gradients."""
+import math
+
+import numpy as np
+import pytest
+import torch
+from torch.nn.utils import parameters_to_vector, vector_to_parameters
+
+from sdac_ros.agent import SDAC, SDACConfig
+from sdac_ros.agent.risk import mean_std_risk
+from sdac_ros.agent.sdac import resolve_device
+
+torch.set_num_threads(1)
+OBS, ACT, K, STREAMS = 5, 2, 2, 4
+
+
+def small_config(**over):
+    base = dict(actor_hidden=(16, 16), critic_hidden=(16, 16), batch_size=400, latest_steps=80,
+                segment_length=40, critic_epochs=3, random_start_steps=200, update_every=200,
+                replay_size=2000, cost_limits=(0.1, 0.3), n_atoms=5, n_target_atoms=10)
+    base.update(over)
+    return SDACConfig.from_dict(base)
+
+
+def transitions(rng, n=STREAMS, cost_p=0.2):
+    return dict(obs=rng.normal(size=(n, OBS)), reward=rng.normal(size=n),
+                costs=(rng.random((n, K)) < cost_p).astype(float),
+                terminated=rng.random(n) < 0.01, truncated=rng.random(n) < 0.02,
+                next_obs=rng.normal(size=(n, OBS)))
+
+
+def filled_agent(steps=150, seed=0, cost_p=0.2, **over):
+    agent = SDAC(OBS, ACT, K, small_config(seed=seed, **over), num_streams=STREAMS)
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        tr = transitions(rng, cost_p=cost_p)
+        a, logp = agent.act(tr['obs'])
+        agent.observe(np.arange(STREAMS), tr['obs'], a, logp, tr['reward'], tr['costs'],
+                      tr['terminated'], tr['truncated'], tr['next_obs'])
+    return agent
+
+
+def test_observe_rejects_non_finite_and_names_the_array():
+    agent = SDAC(OBS, ACT, K, small_config(), num_streams=STREAMS)
+    rng = np.random.default_rng(0)
+    tr = transitions(rng)
+    a, logp = agent.act(tr['obs'])
+    args = dict(stream_ids=np.arange(STREAMS), obs=tr['obs'], action=a, mu_logp=logp,
+                reward=tr['reward'], costs=tr['costs'], terminated=tr['terminated'],
+                truncated=tr['truncated'], next_obs=tr['next_obs'])
+    for name in ('obs', 'reward', 'costs', 'next_obs', 'action', 'mu_logp'):
+        bad = np.array(args[name], dtype=float)
+        bad.reshape(-1)[1] = np.nan if name != 'reward' else np.inf
+        with pytest.raises(ValueError, match=f'^{name} contains NaN/inf'):
+            agent.observe(**dict(args, **{name: bad}))
+    with pytest.raises(ValueError, match=r'costs: expected shape \(4, 2\), got \(4, 3\)'):
+        agent.observe(**dict(args, costs=np.zeros((STREAMS, 3))))
+    with pytest.raises(ValueError, match=r'obs: expected shape \(4, 5\), got \(4, 6\)'):
+        agent.observe(**dict(args, obs=np.zeros((STREAMS, 6))))
+    with pytest.raises(ValueError, match='terminated'):
+        agent.observe(**dict(args, terminated=np.full(STREAMS, 0.5)))
+    with pytest.raises(ValueError, match='action'):
+        agent.observe(**dict(args, action=np.full((STREAMS, ACT), 2.0)))
+    assert agent.total_steps == 0 and len(agent.replay) == 0      # nothing was stored
+    with pytest.raises(ValueError, match=r'obs: expected shape \(N, 5\)'):
+        agent.act(np.zeros(OBS))
+    with pytest.raises(ValueError, match='obs contains NaN'):
+        agent.act(np.full((1, OBS), np.nan))
+    with pytest.raises(ValueError, match='add_segment: missing'):
+        agent.add_segment(0, {'obs': np.zeros((3, OBS))})
+
+
+def test_constructor_validation():
+    with pytest.raises(ValueError, match='cost_limits has 2 entries, but num_costs = 3'):
+        SDAC(OBS, ACT, 3, small_config())
+    with pytest.raises(ValueError, match='ε'):
+        SDAC(OBS, ACT, K, small_config(trust_region_eps=0.0))
+    with pytest.raises(ValueError, match='obs_dim'):
+        SDAC(0, ACT, K, small_config())
+    assert resolve_device('auto').type == ('cuda' if torch.cuda.is_available() else 'cpu')
+    if not torch.cuda.is_available():
+        with pytest.raises(ValueError, match='CUDA is not available'):
+            SDAC(OBS, ACT, K, small_config(), device='cuda')
+
+
+def test_random_start_then_actor():
+    agent = SDAC(OBS, ACT, K, small_config(random_start_steps=8), num_streams=STREAMS)
+    obs = np.random.default_rng(1).normal(size=(STREAMS, OBS))
+    a, logp = agent.act(obs)
+    np.testing.assert_allclose(logp, -ACT * math.log(2.0), rtol=1e-6)   # uniform μ
+    agent.total_steps = 8
+    a, logp = agent.act(obs)
+    with torch.no_grad():
+        expect = agent.actor.log_prob(agent.normalizer.normalize(torch.tensor(obs).float()),
+                                      torch.tensor(a))
+    np.testing.assert_allclose(logp, expect.numpy(), rtol=1e-5, atol=1e-5)
+    det1, _ = agent.act(obs, deterministic=True)
+    det2, _ = agent.act(obs, deterministic=True)
+    np.testing.assert_array_equal(det1, det2)
+    assert not agent.should_update()
+
+
+@pytest.mark.parametrize('over', [
+    {}, {'distributional': False}, {'surrogate': 'v'}, {'surrogate': 'v', 'distributional': False},
+    {'risk': 'cvar', 'risk_level': 0.5}, {'risk_level': 0.25}, {'entropy': 'adaptive'},
+    {'critic_minibatch': 100},
+])
+def test_update_runs_for_every_variant(over):
+    agent = filled_agent(**over)
+    assert agent.should_update()
+    params0 = parameters_to_vector(agent.actor.parameters()).detach().clone()
+    critic0 = parameters_to_vector(agent.critics.parameters()).detach().clone()
+    stats = agent.update()
+    assert not agent.should_update()
+    assert all(math.isfinite(v) for v in stats.values()), stats
+    assert sum(stats[f'step/{k}'] for k in ('trust_region', 'recovery', 'none')) == 1.0
+    for key in ('critic_loss/reward', 'critic_loss/cost0', 'critic_loss/cost1', 'F/0', 'F/1',
+                'd/0', 'J', 'kl', 'time/critic', 'time/td_targets', 'time/policy'):
+        assert key in stats
+    assert stats['d/0'] == pytest.approx(0.1 / (1 - 0.99))
+    assert not torch.equal(critic0, parameters_to_vector(agent.critics.parameters()))
+    moved = not torch.equal(params0, parameters_to_vector(agent.actor.parameters()))
+    assert moved == bool(stats['line_search/accepted'])
+    if stats['line_search/accepted']:
+        assert stats['kl'] <= 1.5 * agent.cfg.trust_region_eps
+        assert stats['kl'] > 0
+
+
+def test_adaptive_entropy_moves_beta_towards_target():
+    agent = filled_agent(entropy='adaptive', entropy_coef=0.5, target_entropy=100.0)
+    agent.update()
+    assert agent.beta > 0.5                 # entropy below the target → β grows
+    agent = filled_agent(entropy='adaptive', entropy_coef=0.5, target_entropy=-100.0)
+    agent.update()
+    assert agent.beta < 0.5
+
+
+def test_violated_constraint_triggers_recovery():
+    agent = filled_agent(steps=150, cost_p=1.0, cost_limits=(0.001, 0.001), critic_epochs=30,
+                         critic_lr=3e-3)
+    stats = agent.update()
+    assert stats['F/0'] > stats['d/0'] and stats['F/1'] > stats['d/1']
+    assert stats['step/recovery'] == 1.0
+    if stats['line_search/accepted']:
+        assert stats['F_new/0'] < stats['F/0'] or stats['F_new/1'] < stats['F/1']
+
+
+def _naive_surrogates(agent, obs_n, noise):
+    """J and F_k written plainly: separate critic calls, autograd through everything."""
+    cfg, beta = agent.cfg, agent.beta
+    mean, log_std = agent.actor.dist_params(obs_n)
+    u = mean + noise * log_std.exp()
+    a = torch.tanh(u)
+    logp = (torch.distributions.Normal(mean, log_std.exp()).log_prob(u)
+            - torch.log(1 - a ** 2)).sum(-1)
+    atoms = agent.critics(obs_n, a)                       # (S, C, N, M)
+    x_j = atoms[0].mean() - beta * logp.mean()
+    x_f = [mean_std_risk(atoms[k + 1], cfg.risk_level) for k in range(K)]
+    return [x / (1 - cfg.gamma) for x in [x_j] + x_f]     # gradients of [X − γX_old]/(1−γ)
+
+
+@pytest.mark.parametrize('risk_level', [1.0, 0.5])
+def test_policy_gradients_match_naive_autograd(risk_level):
+    agent = filled_agent(risk_level=risk_level, entropy_coef=0.05)
+    agent.update()                                        # train the critics a little
+    agent.actor.double()
+    agent.critics.double()
+    batch = agent.replay.sample_segments(5, 40, 0, torch.Generator().manual_seed(0))
+    obs_n = agent.normalizer.normalize(batch.obs.reshape(-1, OBS).double())
+    action = batch.action.reshape(-1, ACT).double()
+    mu = batch.mu_logp.reshape(-1).double()
+    noise = torch.randn(obs_n.shape[0], ACT, generator=torch.Generator().manual_seed(1),
+                        dtype=torch.float64)
+    params = list(agent.actor.parameters())
+    for p in agent.critics.parameters():
+        p.requires_grad_(False)
+    sur = agent.policy_surrogates(obs_n, action, mu, noise)
+    naive = _naive_surrogates(agent, obs_n, noise)
+    grads = [parameters_to_vector(torch.autograd.grad(x, params, retain_graph=True))
+             for x in naive]
+    torch.testing.assert_close(sur.g, grads[0], rtol=1e-8, atol=1e-10)
+    for k in range(K):
+        torch.testing.assert_close(sur.B[:, k], grads[k + 1], rtol=1e-8, atol=1e-10)
+    # at ψ_old the surrogates equal the risk values and the KL is zero
+    j, f, kl = sur.evaluate(sur.params0)
+    assert j == pytest.approx(sur.J0, rel=1e-10) and kl == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(f, sur.F0, rtol=1e-10)
+    assert float(naive[1].detach() * (1 - agent.cfg.gamma)) == pytest.approx(sur.F0[0], rel=1e-10)
+    # first-order check of the real evaluation along g: J(ψ + h·g) − J(ψ) ≈ h‖g‖²
+    h = 1e-4 / float(sur.g.norm())
+    j1, _, _ = sur.evaluate(sur.params0 + h * sur.g)
+    assert (j1 - sur.J0) == pytest.approx(h * float(sur.g @ sur.g), rel=1e-2)
+    vector_to_parameters(sur.params0, params)
+
+
+def test_v_surrogate_gradient_by_finite_differences():
+    agent = filled_agent(surrogate='v', risk_level=0.5)
+    agent.update()
+    agent.actor.double()
+    agent.critics.double()
+    batch = agent.replay.sample_segments(5, 40, 0, torch.Generator().manual_seed(0))
+    obs_n = agent.normalizer.normalize(batch.obs.reshape(-1, OBS).double())
+    action = batch.action.reshape(-1, ACT).double()
+    mu = batch.mu_logp.reshape(-1).double()
+    noise = torch.randn(obs_n.shape[0], ACT, generator=torch.Generator().manual_seed(1),
+                        dtype=torch.float64)
+    for p in agent.critics.parameters():
+        p.requires_grad_(False)
+    sur = agent.policy_surrogates(obs_n, action, mu, noise)
+    v = torch.randn(sur.params0.shape, generator=torch.Generator().manual_seed(2),
+                    dtype=torch.float64)
+    h = 1e-5
+    jp, fp, _ = sur.evaluate(sur.params0 + h * v)
+    jm, fm, _ = sur.evaluate(sur.params0 - h * v)
+    assert (jp - jm) / (2 * h) == pytest.approx(float(sur.g @ v), rel=1e-5, abs=1e-8)
+    np.testing.assert_allclose((fp - fm) / (2 * h), (sur.B.t() @ v).numpy(), rtol=1e-5,
+                               atol=1e-8)
