@@ -287,6 +287,7 @@ def diagnostic_array(stamp: Time, name: str, level: str | bytes, message: str,
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                        history=HistoryPolicy.KEEP_LAST)
 MODES = ('lockstep', 'realtime')
+CMD_REPEAT = 25              # random mode: re-publish an unchanged command every 25 steps
 COMMAND_SOURCES = ('topic', 'random')
 
 
@@ -402,6 +403,8 @@ class SimBridgeNode(Node):
         self._fallen = False
         self._last_msgs: StateMsgs | None = None     # reused for every state (and heartbeats)
         self._clock_msg = Clock()
+        self._cmd_sent: np.ndarray | None = None      # random command last published
+        self._cmd_sent_step = 0
         self._last_publish = time.monotonic()
 
         self.pub_js = self.create_publisher(JointState, 'joint_states', STATE_QOS)
@@ -446,7 +449,8 @@ class SimBridgeNode(Node):
                 choices=MODES)),
             'command_source': ('topic', _descriptor(
                 'topic: the user publishes /cmd_vel; random: sample the paper\'s training '
-                'command per episode and publish it on cmd_vel', read_only=True,
+                'command per episode and publish it on cmd_vel (on change and every 0.5 s '
+                'of sim time)', read_only=True,
                 choices=COMMAND_SOURCES)),
             'publish_rate': (50.0, _descriptor(
                 'state publishing rate, Hz of sim time (control rate / k; lockstep: the '
@@ -540,7 +544,11 @@ class SimBridgeNode(Node):
         self._clock_msg.clock = msgs.joint_states.header.stamp
         self.pub_clock.publish(self._clock_msg)
         if self.pub_cmd is not None:
-            self.pub_cmd.publish(command_to_twist(self.command))
+            # random commands: on every change and every CMD_REPEAT control steps (late joiners)
+            if self._cmd_sent is None or not np.array_equal(self._cmd_sent, self.command) \
+                    or self.steps - self._cmd_sent_step >= CMD_REPEAT:
+                self.pub_cmd.publish(command_to_twist(self.command))
+                self._cmd_sent, self._cmd_sent_step = self.command.copy(), self.steps
         self.pub_odom.publish(msgs.odom)
         self.pub_imu.publish(msgs.imu)
         self.pub_feet.publish(msgs.foot_contacts)
@@ -634,8 +642,8 @@ class SimBridgeNode(Node):
 def spin_node(node: Node) -> None:
     """Spin `node` with a single-threaded executor until shutdown (SIGINT / SIGTERM).
 
-    (rclpy.experimental.EventsExecutor would cut the Python work per callback, but in this
-    Jazzy rclpy its spin() does not dispatch timers and it does not stop on SIGINT.)
+    (rclpy.experimental.EventsExecutor was tried: in this Jazzy rclpy its spin() does not run
+    timers, and a spin_once loop starved the subscriptions in lockstep.)
     """
     rclpy.spin(node)
 

@@ -1,6 +1,4 @@
 """Checkpoints (exact resume, damage detection) and the inference Policy blob."""
-import os
-
 import numpy as np
 import pytest
 import torch

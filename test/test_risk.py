@@ -31,8 +31,8 @@ def test_mean_std_over_all_atoms():
     atoms = torch.tensor([[1.0, 2.0, 3.0], [5.0, 7.0, 9.0]])        # e.g. (critics, quantiles)
     mean, std = atoms.mean(), atoms.std(unbiased=False)
     assert float(mean_std_risk(atoms, 1.0)) == pytest.approx(float(mean))
-    assert float(mean_std_risk(atoms, 0.25)) == pytest.approx(float(mean + 1.27111 * std),
-                                                               rel=1e-5)
+    expected = float(mean + 1.27111 * std)
+    assert float(mean_std_risk(atoms, 0.25)) == pytest.approx(expected, rel=1e-5)
     # start_dim keeps leading dims: one risk per signal
     per = mean_std_risk(torch.stack([atoms, 2 * atoms]), 0.5, start_dim=1)
     assert per.shape == (2,)

@@ -64,8 +64,8 @@ def _read_header(data: bytes, origin: str) -> dict[str, str]:
     return meta
 
 
-def unpack(data: bytes, origin: str = '<bytes>') -> tuple[dict[str, torch.Tensor],
-                                                         dict[str, Any]]:
+def unpack(data: bytes,
+           origin: str = '<bytes>') -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
     """Parse and verify bytes from `pack`; CheckpointError on any damage."""
     meta = _read_header(data, origin)
     if meta.get('format') != FORMAT:

@@ -127,8 +127,8 @@ class QuantileCritics(nn.Module):
         sizes = list(self.hidden) + [self.n_out]
         for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
             bound = 1.0 / math.sqrt(fan_in)
-            self.weights.append(nn.Parameter(torch.empty(e, fan_in, fan_out).uniform_(-bound,
-                                                                                        bound)))
+            w = torch.empty(e, fan_in, fan_out).uniform_(-bound, bound)
+            self.weights.append(nn.Parameter(w))
             self.biases.append(nn.Parameter(torch.empty(e, 1, fan_out).uniform_(-bound, bound)))
 
     @property

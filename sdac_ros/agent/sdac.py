@@ -29,7 +29,7 @@ from sdac_ros.agent.config import ARCHITECTURE_FIELDS, SDACConfig
 from sdac_ros.agent.networks import (Actor, QuantileCritics, gaussian_kl, quantile_regression_loss,
                                      quantile_taus, squashed_log_prob)
 from sdac_ros.agent.normalizer import RunningNormalizer
-from sdac_ros.agent.replay import ReplayBuffer, SegmentBatch
+from sdac_ros.agent.replay import ReplayBuffer
 from sdac_ros.agent.risk import risk_measure, sigma_alpha
 from sdac_ros.agent.td_lambda import td_lambda_returns, td_lambda_targets
 
@@ -400,7 +400,7 @@ class SDAC:
         return last
 
     def _clip_critic_grads(self) -> torch.Tensor:
-        """Clip the gradient norm of each signal's ensemble to cfg.grad_clip; returns norms (S,)."""
+        """Clip each signal's ensemble gradient norm to cfg.grad_clip; returns the norms (S,)."""
         c = self.critics
         s, k = c.n_signals, c.n_critics
         sq = torch.zeros(s, device=self.device)
