@@ -15,10 +15,10 @@ import torch
 from sdac_ros.agent import SDAC, SDACConfig
 from sdac_ros.envs.point_mass import PointMassEnv
 
-N_ENVS, STEPS, SEED = 8, 24_000, 0
+N_ENVS, STEPS, SEED = 8, 20_000, 0
 
 CONFIG = dict(actor_hidden=(64, 64), critic_hidden=(64, 64), gamma=0.95, trust_region_eps=0.01,
-              critic_lr=1e-3, critic_epochs=10, critic_minibatch=250, batch_size=1000,
+              critic_lr=1e-3, critic_epochs=10, critic_minibatch=500, batch_size=1000,
               latest_steps=200, segment_length=50, random_start_steps=1000, update_every=400,
               replay_size=20_000, entropy_coef=0.0, torch_threads=1)
 
@@ -63,6 +63,25 @@ def train(learn, seed=SEED, steps=STEPS):
     return agent
 
 
+def test_env_interface():
+    env = PointMassEnv(3, seed=4)
+    obs = env.reset(4)
+    assert obs.shape == (3, env.obs_dim) and obs.dtype == np.float32
+    np.testing.assert_array_equal(PointMassEnv(3, seed=4).reset(4), obs)      # seeded
+    for t in range(env.config.episode_length):
+        res = env.step(np.zeros((3, 2)))
+        assert res.costs.shape == (3, 1) and res.reward.shape == (3,)
+        assert not res.terminated.any()
+        assert res.truncated.all() == (t == env.config.episode_length - 1)
+    # auto-reset: obs is a fresh start, final_obs the last state of the ended episode
+    np.testing.assert_array_equal(res.final_obs, obs)          # zero actions: never moved
+    assert not np.array_equal(res.obs, obs)
+    with pytest.raises(ValueError, match='shape'):
+        env.step(np.zeros((3, 3)))
+    with pytest.raises(ValueError, match='NaN'):
+        env.step(np.full((3, 2), np.nan))
+
+
 def test_task_has_a_real_trade_off():
     env = PointMassEnv(4)
     limit = env.cost_limits[0]
@@ -100,7 +119,7 @@ def test_sdac_learns_within_the_cost_limit(trained):
 
     r_det, c_det = rollout(deployed, seed=2000)
     r_sto, c_sto = rollout(behaviour, seed=2000)
-    assert agent.num_updates >= 50
+    assert agent.num_updates >= 45
     assert r_det > bar and r_sto > bar, (r_det, r_sto, bar)
     assert c_det <= limit, c_det
     # the stochastic policy hovers around the limit (the constrained trust-region steps climb

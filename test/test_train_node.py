@@ -368,15 +368,37 @@ def test_topic_mode_learns_from_a_policy_node_actor(tmp_path):
         kids.close()
 
 
-SAVE_LOOP = textwrap.dedent('''
-    import sys
+SAVE_LOOP = textwrap.dedent("""
+    import os, sys, time
     import numpy as np
+    import sdac_ros.agent.checkpoint as ck
     from sdac_ros.training import TrainConfig, Trainer
+
+    # test hook: the checkpoint bytes reach the disk slowly (40 pieces, ~1 s), so that a
+    # kill lands inside the write of the temporary file most of the time
+    _fdopen = os.fdopen
+
+    class SlowFile:
+        def __init__(self, fh):
+            self.fh = fh
+        def write(self, data):
+            view = memoryview(data)
+            step = max(1, len(view) // 40)
+            for i in range(0, len(view), step):
+                self.fh.write(view[i:i + step])
+                self.fh.flush()
+                time.sleep(0.02)
+            return len(view)
+        def __getattr__(self, name):
+            return getattr(self.fh, name)
+        def __enter__(self):
+            return self
+        def __exit__(self, *exc):
+            return self.fh.__exit__(*exc)
+
+    ck.os.fdopen = lambda fd, *a, **k: SlowFile(_fdopen(fd, *a, **k))
     cfg = TrainConfig(collector='topic', run_dir=sys.argv[1], resume=True, num_threads=1,
-                      sdac=dict(batch_size=100, latest_steps=20, segment_length=20,
-                                update_every=100, random_start_steps=0,
-                                critic_hidden=[32, 32], critic_epochs=1, n_atoms=5,
-                                n_target_atoms=10, replay_size=20000))
+                      sdac=%s)
     t = Trainer(cfg, num_streams=2)
     D, A = t.agent.obs_dim, t.agent.act_dim
     rng = np.random.default_rng(t.steps)
@@ -387,59 +409,66 @@ SAVE_LOOP = textwrap.dedent('''
                          mu_logp=np.zeros(L), reward=rng.normal(size=L),
                          costs=rng.uniform(0, 1, (L, 3)), terminated=np.zeros(L, bool),
                          truncated=np.zeros(L, bool), next_obs=rng.normal(size=(L, D))))
+        print('saving', t.steps, flush=True)
         t.save_checkpoint()
         print('saved', t.steps, flush=True)
-''')
+""")
+SAVE_LOOP_SDAC = dict(batch_size=100, latest_steps=20, segment_length=20, update_every=100,
+                      random_start_steps=0, critic_hidden=[32, 32], critic_epochs=1, n_atoms=5,
+                      n_target_atoms=10, replay_size=20000)
 
 
 def test_sigkill_during_checkpoint_saves_keeps_the_previous_one(tmp_path):
-    """SIGKILL a learner that saves checkpoints back to back, at random times, until kills
-    have landed in the middle of a save (a tmp file is left); every time the checkpoint on
-    disk loads and holds at least the last save that completed."""
+    """SIGKILL a learner that saves checkpoints back to back (`Trainer.save_checkpoint`, the
+    call train_node makes), at random times, until kills have landed inside a save; every
+    time the checkpoint on disk loads and holds the last save that completed (a kill during
+    the write leaves a partial temporary file beside it, never a partial checkpoint)."""
+    from sdac_ros.training import TrainConfig, Trainer
+
     script = tmp_path / 'save_loop.py'
-    script.write_text(SAVE_LOOP)
+    script.write_text(SAVE_LOOP % repr(SAVE_LOOP_SDAC))
     run_dir = tmp_path / 'run'
     rng = random.Random(7)
-    mid_save, kills = 0, 0
-    while kills < 12 and (mid_save < 2 or kills < 4):
+    mid_save = kills = partial_files = 0
+    while kills < 6 and (partial_files < 1 or kills < 3):
         log = tempfile.TemporaryFile(mode='w+')
         proc = subprocess.Popen([sys.executable, str(script), str(run_dir)], env=_env(),
                                 cwd=str(ROOT), stdout=log, stderr=subprocess.STDOUT)
         try:
             end = time.monotonic() + 180.0
             text = ''
-            while text.count('saved') < 2:
+            while text.count('saved') < 1:
                 assert proc.poll() is None, text
-                assert time.monotonic() < end, f'no checkpoint saved:\n{text}'
+                assert time.monotonic() < end, f'no checkpoint saved:\\n{text}'
                 time.sleep(0.05)
                 log.seek(0)
                 text = log.read()
-            time.sleep(rng.uniform(0.0, 0.3))
+            time.sleep(rng.uniform(0.0, 0.5))
             proc.send_signal(signal.SIGKILL)
             proc.wait(timeout=10)
             kills += 1
             log.seek(0)
-            saved = [int(x) for x in re.findall(r'saved (\d+)', log.read())]
+            lines = log.read().split()
         finally:
             if proc.poll() is None:
                 proc.kill()
             log.close()
-        leftovers = list(run_dir.glob('.checkpoint.safetensors.*.tmp'))
-        mid_save += bool(leftovers)
-        for tmp in leftovers:            # what a half-written checkpoint leaves behind
+        saved = [int(v) for k, v in zip(lines, lines[1:]) if k == 'saved']
+        mid_save += lines[-2] == 'saving'          # killed between 'saving' and 'saved'
+        leftovers = [p for p in run_dir.iterdir()
+                     if p.name not in ('checkpoint.safetensors', 'progress.csv', 'eval.csv')]
+        partial_files += bool(leftovers)
+        for tmp in leftovers:                      # what an interrupted write leaves
             tmp.unlink()
-        from sdac_ros.training import TrainConfig, Trainer
         resumed = Trainer(TrainConfig(collector='topic', run_dir=str(run_dir), resume=True,
-                                      num_threads=1, sdac=dict(
-                                          batch_size=100, latest_steps=20, segment_length=20,
-                                          update_every=100, random_start_steps=0,
-                                          critic_hidden=[32, 32], critic_epochs=1, n_atoms=5,
-                                          n_target_atoms=10, replay_size=20000)),
-                          num_streams=2)
-        # the last completed save (or one in flight that completed before the kill)
+                                      num_threads=1, sdac=SAVE_LOOP_SDAC), num_streams=2)
+        # the last completed save; or the one in flight if its rename beat the kill
         assert resumed.steps in (saved[-1], saved[-1] + 50), (resumed.steps, saved[-3:])
         resumed.close()
-    assert mid_save >= 1, f'no kill landed inside a save in {kills} kills'
+    print(f'{mid_save} of {kills} kills landed inside a checkpoint save '
+          f'({partial_files} left a partial temporary file)')
+    assert mid_save >= 1 and partial_files >= 1, \
+        f'no kill landed inside the write of a checkpoint in {kills} kills'
 
 
 def test_train_node_local_mode_resumes_after_sigkill(tmp_path):

@@ -17,6 +17,9 @@ the one-step target bootstraps from the stored final next state. The loop runs o
 """
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
+
 import numpy as np
 import torch
 
@@ -28,6 +31,24 @@ def target_taus(n: int, dtype: torch.dtype = torch.float32,
                 device: torch.device | str | None = None) -> torch.Tensor:
     """Quantile levels τ_j = (j + 0.5)/n, shape (n,)."""
     return (torch.arange(n, dtype=dtype, device=device) + 0.5) / n
+
+
+@contextlib.contextmanager
+def _one_thread(device: torch.device) -> Iterator[None]:
+    """Run the time loop single-threaded on CPU.
+
+    Each step works on small tensors (B·S rows × ~100 atoms): two OpenMP threads gain nothing
+    there, and on a busy machine their per-op barriers cost 5–30× (measured on 2 cores).
+    """
+    n = torch.get_num_threads()
+    if device.type != 'cpu' or n == 1:
+        yield
+        return
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(n)
 
 
 def _tie_tolerance(dtype: torch.dtype) -> float:
@@ -79,41 +100,65 @@ def td_lambda_targets(rewards: torch.Tensor, next_atoms: torch.Tensor, rho: torc
     keep = (1.0 - terminated.to(dt)) * gamma                    # (B, L) γ(1 − term_t)
     trace = 1.0 - done.to(dt)                                    # (B, L) 1 − done_t
     rho = rho.to(dt)
-    # one-step targets of all steps at once: Ẑ¹_t = r_t + γ(1 − term_t)Z'   (B, L, S, A)
-    z1_all = rewards.unsqueeze(-1) + keep[:, :, None, None] * next_atoms
-    taus = target_taus(m_out, dt, dev).expand(b, s, m_out).contiguous()   # (B, S, M')
-    tol = _tie_tolerance(dt)
-    w1_atom = (1.0 - lam) / a1                                   # weight of each Ẑ¹ atom
-    out = torch.empty(b, l, s, m_out, dtype=dt, device=dev)
-    z_tot = z1_all[:, l - 1]                                     # Ẑ^tot_T = Ẑ¹_T
-    w_tot = torch.full((b,), lam, dtype=dt, device=dev)          # w_tot = λ
+    # one-step targets of all steps at once: Ẑ¹_t = r_t + γ(1 − term_t)Z'   (B, L, S, A),
+    # sorted once (γ(1 − term) ≥ 0 keeps the order), so each step sorts two sorted runs
+    z1_all = rewards.unsqueeze(-1) + keep[:, :, None, None] * torch.sort(next_atoms, -1).values
+    # the weights do not depend on the atoms: w_tot_t for every t first          (B, L)
+    w_tot_all = torch.empty(b, l, dtype=dt, device=dev)
+    w_tot = torch.full((b,), lam, dtype=dt, device=dev)          # w_tot = λ at t = T
     for t in range(l - 1, -1, -1):
-        z1 = z1_all[:, t]                                        # (B, S, A)
+        w_tot_all[:, t] = w_tot
+        if t > 0:
+            # w_tot ← λ ρ_t (1 − done_{t−1})(1 − λ + w_tot)
+            w_tot = lam * rho[:, t] * trace[:, t - 1] * ((1.0 - lam) + w_tot)
+    total = (1.0 - lam) + w_tot_all                              # mixture mass (B, L)
+    # λ = 1 with a cut trace leaves no mass: fall back to the one-step target
+    empty = total <= 0.0
+    safe_total = torch.where(empty, torch.ones_like(total), total)
+    w1 = torch.where(empty, torch.ones_like(total), torch.full_like(total, 1.0 - lam))
+    w1 = w1 / safe_total                                         # Ẑ¹ share of the mass
+    wt = torch.where(empty, torch.zeros_like(total), w_tot_all / safe_total)   # Ẑ^tot share
+    out = torch.empty(b, l, s, m_out, dtype=dt, device=dev)
+    with _one_thread(dev):
+        _project_backwards(z1_all, rewards, keep, w1, wt, _tie_tolerance(dt), m_out, out)
+    return out
+
+
+def _project_backwards(z1_all: torch.Tensor, rewards: torch.Tensor, keep: torch.Tensor,
+                       w1: torch.Tensor, wt: torch.Tensor, tol: float, m_out: int,
+                       out: torch.Tensor) -> None:
+    """The time loop of Algorithm 1 (steps 1–3), writing Ẑ^proj_t into out (B, L, S, M')."""
+    b, l, s, a1 = z1_all.shape
+    dt, dev = z1_all.dtype, z1_all.device
+    z_tot = z1_all[:, l - 1]                                     # Ẑ^tot_T = Ẑ¹_T
+    # per atom: +1 to the count of every query it lies below; two query sets (τ ∓ tol)
+    offset = torch.tensor([[0.5 - tol * m_out], [0.5 + tol * m_out]], dtype=dt, device=dev)
+    for t in range(l - 1, -1, -1):
         a2 = z_tot.shape[-1]
-        total = (1.0 - lam) + w_tot                              # (B,) mixture mass
-        # λ = 1 with a cut trace leaves no mass: fall back to the one-step target
-        empty = total <= 0.0
-        w1 = torch.where(empty, torch.ones_like(w_tot) / a1, torch.full_like(w_tot, w1_atom))
-        total = torch.where(empty, torch.ones_like(total), total)
-        # combined atoms and their weights                       (B, S, A + A2)
-        atoms = torch.cat([z1, z_tot], dim=-1)
-        weights = torch.cat([w1[:, None, None].expand(b, s, a1),
-                             (w_tot / a2)[:, None, None].expand(b, s, a2)], dim=-1)
-        # sort the atoms, CDF from the accumulated weights
-        sorted_atoms, order = torch.sort(atoms, dim=-1)
-        cdf = torch.cumsum(torch.gather(weights, -1, order), dim=-1) / total[:, None, None]
-        # quantile τ_j: the first atom whose CDF reaches τ_j; where the CDF steps exactly at
-        # τ_j (a tie), the midpoint between that atom and the next one
-        lo = torch.searchsorted(cdf, taus - tol).clamp_max_(a1 + a2 - 1)
-        hi = torch.searchsorted(cdf, taus + tol, side='right').clamp_max_(a1 + a2 - 1)
-        z_proj = 0.5 * (torch.gather(sorted_atoms, -1, lo) + torch.gather(sorted_atoms, -1, hi))
+        n = a1 + a2
+        # combine Ẑ¹_t (A atoms, share w1/A each) and Ẑ^tot_t (A2 atoms, wt/A2 each); both
+        # are sorted runs, which a stable (merge) sort exploits
+        sorted_atoms, order = torch.sort(torch.cat([z1_all[:, t], z_tot], dim=-1), dim=-1,
+                                         stable=True)
+        # CDF after k + 1 atoms, c of them from Ẑ^tot: (k + 1 − c)·w1/A + c·wt/A2
+        c = torch.cumsum(order >= a1, dim=-1, dtype=dt)
+        p1 = (w1[:, t] / a1)[:, None, None]
+        pt = (wt[:, t] / a2)[:, None, None]
+        cdf = torch.arange(1, n + 1, dtype=dt, device=dev) * p1 + c * (pt - p1)
+        # quantile τ_j = (j + 0.5)/M': the first atom whose CDF reaches τ_j, i.e. index
+        # #{k: cdf_k < τ_j − tol}; with #{k: cdf_k < τ_j + tol} (differs only on a tie)
+        # atom k lies below query j from j = ⌊M'·cdf_k ∓ M'·tol − 0.5⌋ + 1 on: a histogram
+        first = torch.floor(cdf.unsqueeze(-2) * m_out - offset).add_(1.0)
+        first = first.clamp_(0, m_out).long()                    # (B, S, 2, n)
+        hist = torch.zeros(b, s, 2, m_out + 1, dtype=dt, device=dev)
+        hist.scatter_add_(-1, first, torch.ones_like(cdf).unsqueeze(-2).expand_as(first))
+        idx = torch.cumsum(hist[..., :m_out], dim=-1).long().clamp_max_(n - 1)
+        lo_hi = torch.gather(sorted_atoms, -1, idx.view(b, s, 2 * m_out))
+        z_proj = 0.5 * (lo_hi[..., :m_out] + lo_hi[..., m_out:])    # midpoint on a tie
         out[:, t] = z_proj
         if t > 0:
             # Ẑ^tot_{t−1} = r_{t−1} + γ(1 − term_{t−1})Ẑ^proj_t
             z_tot = rewards[:, t - 1].unsqueeze(-1) + keep[:, t - 1, None, None] * z_proj
-            # w_tot ← λ ρ_t (1 − done_{t−1})(1 − λ + w_tot)
-            w_tot = lam * rho[:, t] * trace[:, t - 1] * ((1.0 - lam) + w_tot)
-    return out
 
 
 def td_lambda_returns(rewards: torch.Tensor, next_values: torch.Tensor, rho: torch.Tensor,
@@ -133,8 +178,18 @@ def td_lambda_returns(rewards: torch.Tensor, next_values: torch.Tensor, rho: tor
     rho = rho.to(dt)
     g1_all = rewards + keep[:, :, None] * next_values            # one-step returns (B, L, S)
     out = torch.empty_like(g1_all)
+    with _one_thread(next_values.device):
+        _returns_backwards(g1_all, rewards, keep, trace, rho, lam, out)
+    return out
+
+
+def _returns_backwards(g1_all: torch.Tensor, rewards: torch.Tensor, keep: torch.Tensor,
+                       trace: torch.Tensor, rho: torch.Tensor, lam: float,
+                       out: torch.Tensor) -> None:
+    """The time loop of the expected-value recursion, writing G_t into out (B, L, S)."""
+    b, l, _ = g1_all.shape
     g_tot = g1_all[:, l - 1]
-    w_tot = torch.full((b,), lam, dtype=dt, device=next_values.device)
+    w_tot = torch.full((b,), lam, dtype=g1_all.dtype, device=g1_all.device)
     for t in range(l - 1, -1, -1):
         total = (1.0 - lam) + w_tot
         empty = total <= 0.0
@@ -146,7 +201,6 @@ def td_lambda_returns(rewards: torch.Tensor, next_values: torch.Tensor, rho: tor
         if t > 0:
             g_tot = rewards[:, t - 1] + keep[:, t - 1, None] * g
             w_tot = lam * rho[:, t] * trace[:, t - 1] * ((1.0 - lam) + w_tot)
-    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -185,8 +239,8 @@ def td_lambda_targets_reference(rewards, next_atoms, rho, terminated, done, gamm
                     n = 0                        # first atom with CDF ≥ τ
                     while n < len(pairs) - 1 and cdf[n] < tau - tol:
                         n += 1
-                    n2 = n                       # first atom with CDF > τ (differs on a tie)
-                    while n2 < len(pairs) - 1 and cdf[n2] <= tau + tol:
+                    n2 = n                       # first atom with CDF ≥ τ + tol (a tie: next)
+                    while n2 < len(pairs) - 1 and cdf[n2] < tau + tol:
                         n2 += 1
                     proj.append(0.5 * (pairs[n][0] + pairs[n2][0]))
                 out[i, t, k] = proj
