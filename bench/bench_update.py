@@ -54,7 +54,9 @@ def time_update(name: str, cfg: SDACConfig, device: str, epochs_scale: float = 1
           f'{round(c.critic_epochs * epochs_scale)}, K={K}, obs {OBS}, act {ACT}, '
           f'Fisher subsample {c.fisher_subsample:g}')
     print(f'  full update              {stats["time/total"]:8.3f} s')
-    print(f'  critic epochs            {stats["time/critic"]:8.3f} s{note}')
+    rate = critic_epoch_gflop(c) * c.critic_epochs * epochs_scale / stats['time/critic']
+    print(f'  critic epochs            {stats["time/critic"]:8.3f} s{note} '
+          f'({rate:.0f} GFLOP/s achieved)')
     print(f'  TD(λ) target atoms       {stats["time/td_forward"]:8.3f} s  (critic forward at '
           f"s', a' ~ π, ρ)")
     print(f'  TD(λ) targets            {stats["time/td_targets"]:8.3f} s  (recursion, all '
@@ -95,6 +97,24 @@ def time_td(batch: int, length: int, signals: int, atoms: int, ref_pairs: int) -
           f'1/{t_ref / t_vec:.0f}')
 
 
+def matmul_probe() -> float:
+    """GFLOP/s of a (10000 × 512)·(512 × 512) fp32 matmul right now (machine load changes it)."""
+    a, b = torch.randn(10_000, 512), torch.randn(512, 512)
+    a @ b
+    reps = 10
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        a @ b
+    return 2 * 10_000 * 512 * 512 * reps / (time.perf_counter() - t0) / 1e9
+
+
+def critic_epoch_gflop(cfg: SDACConfig) -> float:
+    """Arithmetic of one critic epoch (forward + backward ≈ 3 × forward), GFLOP."""
+    sizes = [OBS + ACT, *cfg.critic_hidden, cfg.n_atoms]
+    per_sample = sum(2 * i * o for i, o in zip(sizes[:-1], sizes[1:]))
+    return 3 * per_sample * (K + 1) * cfg.n_critics * cfg.batch_size / 1e9
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true',
@@ -104,7 +124,8 @@ def main() -> None:
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
-    print(f'device {args.device}, torch {torch.__version__}, threads {torch.get_num_threads()}')
+    print(f'device {args.device}, torch {torch.__version__}, threads {torch.get_num_threads()}, '
+          f'matmul probe {matmul_probe():.0f} GFLOP/s')
     paper = SDACConfig.preset('paper', random_start_steps=0)
     fast = SDACConfig.preset('fast', random_start_steps=0)
     scale = 1.0
@@ -118,6 +139,7 @@ def main() -> None:
           f'paper: critic {s_paper["time/critic"] / s_paper["time/total"]:.0%}, '
           f'policy {s_paper["time/policy"] / s_paper["time/total"]:.0%}, TD(λ) targets '
           f'{s_paper["time/td_targets"] / s_paper["time/total"]:.1%} of the update')
+    print(f'[probe] matmul now {matmul_probe():.0f} GFLOP/s')
     print(f'[targets] TD(λ) targets < 0.2 s: {s_paper["time/td_targets"]:.3f} s '
           f'{"OK" if s_paper["time/td_targets"] < 0.2 else "MISSED"}; policy step < 2 s: '
           f'{s_paper["time/policy"]:.2f} s {"OK" if s_paper["time/policy"] < 2 else "MISSED"}')

@@ -145,3 +145,7 @@ def test_policy_export_bytes_and_file(tmp_path):
         Policy.from_tensors(tensors)
     with pytest.raises(FileNotFoundError):
         Policy.from_file(tmp_path / 'none.st')
+    # a full agent checkpoint also yields its policy
+    agent.save(tmp_path / 'agent.st')
+    from_agent = Policy.from_file(tmp_path / 'agent.st')
+    np.testing.assert_array_equal(from_agent.act(obs), policy.act(obs))

@@ -94,6 +94,22 @@ def test_adapted_qos_and_metadata_qos():
     assert (rq.deadline.sec, rq.deadline.nsec) == (1, 500)
 
 
+def test_record_node_helpers():
+    from datetime import datetime
+
+    from sensor_msgs.msg import JointState
+
+    from sdac_ros.nodes.record_node import default_output, import_message_type
+
+    assert import_message_type('sensor_msgs/msg/JointState') is JointState
+    assert import_message_type('sensor_msgs/JointState') is JointState
+    for bad in ('JointState', 'no_such_pkg/msg/X', 'sensor_msgs/msg/NoSuchType'):
+        with pytest.raises(ValueError):
+            import_message_type(bad)
+    assert default_output(datetime(2024, 5, 6, 7, 8, 9)) == str(Path('bags')
+                                                                / 'sdac_20240506_070809')
+
+
 def _joint_state(stamp_ns: int, names, pos, vel=(), eff=()):
     from sensor_msgs.msg import JointState
 

@@ -150,6 +150,9 @@ def test_diagnostics_statuses():
     assert v2['dropped_messages'] == 3 and v2['actors'] == 2 and v2['weights_version'] == 2
     assert v2['update/critic_loss'] == 0.5 and 'update/step_kind' not in v2
     assert 'update/flag' not in v2
+    row['eval'] = {'mean_return': -12.5, 'limits_met': False, 'cost_rates': [0.0, 0.0, 0.5]}
+    _, (_, _, _, v2) = diagnostics_statuses(row, counters)
+    assert v2['eval/mean_return'] == -12.5 and v2['eval/limits_met'] is False
     ok_row = topic_progress_row(100, 2, 1000, 10.0, -0.5, [0.0, 0.0, 0.4], names, limits)
     (_, lvl1, _, _), (_, lvl2, _, _) = diagnostics_statuses(
         ok_row, {**counters, 'dropped_recent': False})
@@ -353,8 +356,8 @@ def test_topic_mode_learns_from_a_policy_node_actor(tmp_path):
         for name in ('tilt', 'com_height', 'contact_timing'):
             assert 0.0 <= float(costs[f'{name}_rate']) <= 1.0
         assert float(costs['contact_timing_limit']) == 0.4
-        assert re.search(r'steps\s+[\d,]+\s+upd\s+\d+', kids.log('train_node')), \
-            kids.log('train_node')[-2000:]
+        _wait(lambda: re.search(r'steps\s+[\d,]+\s+upd\s+\d+', kids.log('train_node')),
+              30.0, 'a progress line of train_node', kids, tick=tick)
         code = _stop(kids.procs['train_node'][0], signal.SIGINT, timeout=60.0)
         assert code == 0, kids.log('train_node')[-3000:]
         assert 'stopped: checkpoint' in kids.log('train_node')
@@ -456,7 +459,7 @@ def test_sigkill_during_checkpoint_saves_keeps_the_previous_one(tmp_path):
         saved = [int(v) for k, v in zip(lines, lines[1:]) if k == 'saved']
         mid_save += lines[-2] == 'saving'          # killed between 'saving' and 'saved'
         leftovers = [p for p in run_dir.iterdir()
-                     if p.name not in ('checkpoint.safetensors', 'progress.csv', 'eval.csv')]
+                     if 'checkpoint' in p.name and p.name != 'checkpoint.safetensors']
         partial_files += bool(leftovers)
         for tmp in leftovers:                      # what an interrupted write leaves
             tmp.unlink()

@@ -136,9 +136,8 @@ class QuantileCritics(nn.Module):
         return self.n_signals * self.n_critics
 
     def obs_features(self, obs_n: torch.Tensor) -> torch.Tensor:
-        """State part of the first layer for every member: (N, obs_dim) → (E, N, h₁)."""
-        n = obs_n.shape[0]
-        return (obs_n @ self.w_obs).view(n, self.n_members, -1).transpose(0, 1)
+        """State part of the first layer plus its bias, every member: (N, obs_dim) → (N, E·h₁)."""
+        return torch.addmm(self.b_in.view(-1), obs_n, self.w_obs)
 
     def forward(self, obs_n: torch.Tensor | None, act: torch.Tensor,
                 obs_feat: torch.Tensor | None = None) -> torch.Tensor:
@@ -147,22 +146,22 @@ class QuantileCritics(nn.Module):
         Args:
             obs_n: (N, obs_dim) normalised states (or None when `obs_feat` is given).
             act: (N, A) actions shared by all members, or (S, N, A) one action set per signal.
-            obs_feat: optional precomputed `obs_features(obs_n)` (E, N, h₁).
+            obs_feat: optional precomputed `obs_features(obs_n)` (N, E·h₁).
         Returns:
             (S, C, N, n_out) atoms.
         """
         s, c, e = self.n_signals, self.n_critics, self.n_members
         if obs_feat is None:
             obs_feat = self.obs_features(obs_n)
-        n = obs_feat.shape[1]
+        n = obs_feat.shape[0]
         if act.dim() == 2:
-            # shared action: one matmul for all members            (N, E, h₁) → (E, N, h₁)
-            act_feat = (act @ self.w_act).view(n, e, -1).transpose(0, 1)
+            # shared action: one matmul for all members, added onto the state part
+            pre = torch.addmm(obs_feat, act, self.w_act)                     # (N, E·h₁)
         else:
-            # one action set per signal: bmm over signals           (S, N, C·h₁) → (E, N, h₁)
+            # one action set per signal: bmm over signals           (S, N, C·h₁) → (N, E·h₁)
             w = self.w_act.view(self.act_dim, s, -1).transpose(0, 1)        # (S, A, C·h₁)
-            act_feat = torch.bmm(act, w).view(s, n, c, -1).permute(0, 2, 1, 3).reshape(e, n, -1)
-        x = torch.relu(obs_feat + act_feat + self.b_in)                      # (E, N, h₁)
+            pre = obs_feat + torch.bmm(act, w).transpose(0, 1).reshape(n, -1)
+        x = torch.relu(pre).view(n, e, -1).transpose(0, 1)                  # (E, N, h₁)
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases)):
             x = torch.baddbmm(b, x, w)                                       # x W + b

@@ -16,6 +16,7 @@ import torch
 
 from sdac_ros.agent import checkpoint as ckpt
 from sdac_ros.agent.networks import Actor
+from sdac_ros.agent.normalizer import RunningNormalizer
 
 __all__ = ['Policy']
 
@@ -45,6 +46,27 @@ def _architecture(tensors: dict[str, torch.Tensor]) -> dict[str, Any]:
         raise ValueError(f'actor.head.weight has shape {tuple(head.shape)}, expected '
                          f'(2·act_dim, {width})')
     return {'obs_dim': obs_dim, 'act_dim': int(head.shape[0] // 2), 'hidden': hidden}
+
+
+def _policy_tensors_from_agent(tensors: dict[str, torch.Tensor], meta: dict[str, Any],
+                               origin: str) -> dict[str, torch.Tensor]:
+    """The inference tensors of an SDAC agent checkpoint (same as SDAC.export_policy)."""
+    try:
+        cfg = meta['config']
+        out = {k: v for k, v in tensors.items() if k.startswith('actor.')}
+        count = int(tensors['obs_norm.count'].reshape(-1)[0])
+        mean = tensors['obs_norm.mean'].double()
+        var = tensors['obs_norm.m2'].double() / count if count else torch.ones_like(mean)
+        normalize = bool(cfg['obs_normalize'])
+        out['obs_norm.mean'] = mean.float()
+        out['obs_norm.std'] = torch.sqrt(var + RunningNormalizer(1).eps).float()
+        out['obs_norm.clip'] = torch.tensor([float(cfg['obs_clip']) if normalize else math.inf])
+        out['obs_norm.enabled'] = torch.tensor([1 if normalize else 0])
+        out['policy.log_std_bounds'] = torch.tensor([float(cfg['log_std_min']),
+                                                     float(cfg['log_std_max'])])
+    except KeyError as exc:
+        raise ValueError(f'{origin}: agent checkpoint lacks {exc}') from None
+    return out
 
 
 class Policy:
@@ -127,9 +149,13 @@ class Policy:
 
     @staticmethod
     def _unpack(data: bytes, origin: str = '<policy bytes>') -> tuple[dict, dict]:
+        """Policy tensors from a policy blob, or from a full agent checkpoint (its actor and
+        normaliser)."""
         if not isinstance(data, (bytes, bytearray, memoryview)):
             raise ValueError(f'policy weights must be bytes, got {type(data).__name__}')
         tensors, meta = ckpt.unpack(bytes(data), origin)
+        if meta.get('kind') == 'sdac_agent':
+            return _policy_tensors_from_agent(tensors, meta, origin), meta
         if meta.get('kind') != 'sdac_policy':
             raise ValueError(f'{origin}: not an SDAC policy blob (kind {meta.get("kind")!r})')
         arch = _architecture(tensors)

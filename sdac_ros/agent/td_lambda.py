@@ -35,10 +35,10 @@ def target_taus(n: int, dtype: torch.dtype = torch.float32,
 
 @contextlib.contextmanager
 def _one_thread(device: torch.device) -> Iterator[None]:
-    """Run the time loop single-threaded on CPU.
+    """Run the time loop single-threaded on CPU (a process-wide setting, restored after).
 
-    Each step works on small tensors (B·S rows × ~100 atoms): two OpenMP threads gain nothing
-    there, and on a busy machine their per-op barriers cost 5–30× (measured on 2 cores).
+    Each step works on small tensors (B·S rows × ~100 atoms), where intra-op threads gain
+    little; on a busy 2-core machine their per-op barriers made the loop 4–25× slower.
     """
     n = torch.get_num_threads()
     if device.type != 'cpu' or n == 1:
@@ -100,9 +100,8 @@ def td_lambda_targets(rewards: torch.Tensor, next_atoms: torch.Tensor, rho: torc
     keep = (1.0 - terminated.to(dt)) * gamma                    # (B, L) γ(1 − term_t)
     trace = 1.0 - done.to(dt)                                    # (B, L) 1 − done_t
     rho = rho.to(dt)
-    # one-step targets of all steps at once: Ẑ¹_t = r_t + γ(1 − term_t)Z'   (B, L, S, A),
-    # sorted once (γ(1 − term) ≥ 0 keeps the order), so each step sorts two sorted runs
-    z1_all = rewards.unsqueeze(-1) + keep[:, :, None, None] * torch.sort(next_atoms, -1).values
+    # one-step targets of all steps at once: Ẑ¹_t = r_t + γ(1 − term_t)Z'   (B, L, S, A)
+    z1_all = rewards.unsqueeze(-1) + keep[:, :, None, None] * next_atoms
     # the weights do not depend on the atoms: w_tot_t for every t first          (B, L)
     w_tot_all = torch.empty(b, l, dtype=dt, device=dev)
     w_tot = torch.full((b,), lam, dtype=dt, device=dev)          # w_tot = λ at t = T
@@ -118,26 +117,30 @@ def td_lambda_targets(rewards: torch.Tensor, next_atoms: torch.Tensor, rho: torc
     w1 = torch.where(empty, torch.ones_like(total), torch.full_like(total, 1.0 - lam))
     w1 = w1 / safe_total                                         # Ẑ¹ share of the mass
     wt = torch.where(empty, torch.zeros_like(total), w_tot_all / safe_total)   # Ẑ^tot share
+    tol = _tie_tolerance(dt)
+    taus = target_taus(m_out, dt, dev)
+    # first atom with CDF ≥ τ_j − tol and first with CDF ≥ τ_j + tol: the same atom unless
+    # the CDF steps within tol of τ_j (a tie), where the midpoint of the two is taken
+    queries = torch.cat([taus - tol, taus + tol]).expand(b, s, 2 * m_out).contiguous()
     out = torch.empty(b, l, s, m_out, dtype=dt, device=dev)
     with _one_thread(dev):
-        _project_backwards(z1_all, rewards, keep, w1, wt, _tie_tolerance(dt), m_out, out)
+        _project_backwards(z1_all, rewards, keep, w1, wt, queries, out)
     return out
 
 
 def _project_backwards(z1_all: torch.Tensor, rewards: torch.Tensor, keep: torch.Tensor,
-                       w1: torch.Tensor, wt: torch.Tensor, tol: float, m_out: int,
+                       w1: torch.Tensor, wt: torch.Tensor, queries: torch.Tensor,
                        out: torch.Tensor) -> None:
     """The time loop of Algorithm 1 (steps 1–3), writing Ẑ^proj_t into out (B, L, S, M')."""
     b, l, s, a1 = z1_all.shape
+    m_out = out.shape[-1]
     dt, dev = z1_all.dtype, z1_all.device
     z_tot = z1_all[:, l - 1]                                     # Ẑ^tot_T = Ẑ¹_T
-    # per atom: +1 to the count of every query it lies below; two query sets (τ ∓ tol)
-    offset = torch.tensor([[0.5 - tol * m_out], [0.5 + tol * m_out]], dtype=dt, device=dev)
     for t in range(l - 1, -1, -1):
         a2 = z_tot.shape[-1]
         n = a1 + a2
-        # combine Ẑ¹_t (A atoms, share w1/A each) and Ẑ^tot_t (A2 atoms, wt/A2 each); both
-        # are sorted runs, which a stable (merge) sort exploits
+        # combine Ẑ¹_t (A atoms, share w1/A each) and Ẑ^tot_t (A2 atoms, wt/A2 each), sort
+        # (stable: merge-based, quick on the already sorted Ẑ^tot run)
         sorted_atoms, order = torch.sort(torch.cat([z1_all[:, t], z_tot], dim=-1), dim=-1,
                                          stable=True)
         # CDF after k + 1 atoms, c of them from Ẑ^tot: (k + 1 − c)·w1/A + c·wt/A2
@@ -145,16 +148,10 @@ def _project_backwards(z1_all: torch.Tensor, rewards: torch.Tensor, keep: torch.
         p1 = (w1[:, t] / a1)[:, None, None]
         pt = (wt[:, t] / a2)[:, None, None]
         cdf = torch.arange(1, n + 1, dtype=dt, device=dev) * p1 + c * (pt - p1)
-        # quantile τ_j = (j + 0.5)/M': the first atom whose CDF reaches τ_j, i.e. index
-        # #{k: cdf_k < τ_j − tol}; with #{k: cdf_k < τ_j + tol} (differs only on a tie)
-        # atom k lies below query j from j = ⌊M'·cdf_k ∓ M'·tol − 0.5⌋ + 1 on: a histogram
-        first = torch.floor(cdf.unsqueeze(-2) * m_out - offset).add_(1.0)
-        first = first.clamp_(0, m_out).long()                    # (B, S, 2, n)
-        hist = torch.zeros(b, s, 2, m_out + 1, dtype=dt, device=dev)
-        hist.scatter_add_(-1, first, torch.ones_like(cdf).unsqueeze(-2).expand_as(first))
-        idx = torch.cumsum(hist[..., :m_out], dim=-1).long().clamp_max_(n - 1)
-        lo_hi = torch.gather(sorted_atoms, -1, idx.view(b, s, 2 * m_out))
-        z_proj = 0.5 * (lo_hi[..., :m_out] + lo_hi[..., m_out:])    # midpoint on a tie
+        # quantile τ_j: the first atom whose CDF reaches τ_j (midpoint on a tie)
+        idx = torch.searchsorted(cdf, queries).clamp_max_(n - 1)
+        lo_hi = torch.gather(sorted_atoms, -1, idx)
+        z_proj = 0.5 * (lo_hi[..., :m_out] + lo_hi[..., m_out:])    # (B, S, M')
         out[:, t] = z_proj
         if t > 0:
             # Ẑ^tot_{t−1} = r_{t−1} + γ(1 − term_{t−1})Ẑ^proj_t

@@ -147,7 +147,10 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     """A GitHub markdown table (also readable as plain text)."""
     cells = [[str(h) for h in header]] + [[_fmt(v) for v in row] for row in rows]
     widths = [max(len(r[j]) for r in cells) for j in range(len(header))]
-    line = lambda r: '| ' + ' | '.join(c.ljust(w) for c, w in zip(r, widths)) + ' |'  # noqa
+
+    def line(r: list[str]) -> str:
+        return '| ' + ' | '.join(c.ljust(w) for c, w in zip(r, widths)) + ' |'
+
     sep = '|' + '|'.join('-' * (w + 2) for w in widths) + '|'
     return '\n'.join([line(cells[0]), sep] + [line(r) for r in cells[1:]])
 
@@ -181,8 +184,14 @@ def training_summary(progress: dict[str, np.ndarray], evals: dict[str, np.ndarra
     if n == 0:
         raise ValueError('the training log has no rows')
     k = max(1, int(math.ceil(n * tail)))
-    last = lambda key: float(np.nanmean(progress[key][-k:])) if key in progress else math.nan  # noqa
-    final = lambda key: progress[key][-1] if key in progress else math.nan  # noqa
+
+    def last(key: str) -> float:
+        # mean of the last k rows
+        return float(np.nanmean(progress[key][-k:])) if key in progress else math.nan
+
+    def final(key: str) -> float:
+        return progress[key][-1] if key in progress else math.nan
+
     rows: list[list[Any]] = [
         ['log rows', n, '', ''],
         ['env steps', int(final('steps')) if 'steps' in progress else 'n/a', '', ''],

@@ -141,14 +141,16 @@ def _make_node_class():
                 if len(types[topic]) > 1:
                     self.get_logger().warning(
                         f'{topic} has several types {types[topic]}; recording {msgtype}')
+                pubs = [i for i in self.get_publishers_info_by_topic(topic)
+                        if i.topic_type == msgtype]
+                if not pubs:
+                    continue          # only subscribers so far: wait for a publisher's QoS
                 try:
                     cls = import_message_type(msgtype)
-                    pubs = [i for i in self.get_publishers_info_by_topic(topic)
-                            if i.topic_type == msgtype]
                     offered = [i.qos_profile for i in pubs]
-                    type_hash = str(pubs[0].topic_type_hash) if pubs else None
-                    if type_hash is not None and not type_hash.startswith('RIHS01_'):
-                        type_hash = None
+                    type_hash = str(pubs[0].topic_type_hash)
+                    if not type_hash.startswith('RIHS01_'):
+                        type_hash = None          # no hash offered: the definition's own
                     self.writer.add_topic(topic, msgtype,
                                           [profile_to_rosbags(q) for q in offered], type_hash)
                 except (ValueError, KeyError) as exc:
@@ -167,7 +169,7 @@ def _make_node_class():
             if self.max_duration and time.monotonic() - self._t0 >= self.max_duration:
                 self.done = True
                 return
-            if len([s for s in self._subs if s]) < len(self.wanted):
+            if len(self._subs) < len(self.wanted):      # some topic not found yet
                 self.discover()
 
         def close(self) -> None:

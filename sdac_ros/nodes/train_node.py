@@ -224,7 +224,8 @@ def topic_progress_row(steps: int, updates: int, total_steps: int, elapsed: floa
 
 
 def diagnostics_statuses(row: Mapping[str, Any], counters: Mapping[str, Any],
-                         update_stats: Mapping[str, Any] | None = None, node_name: str = '/train_node'
+                         update_stats: Mapping[str, Any] | None = None,
+                         node_name: str = '/train_node'
                          ) -> list[tuple[str, str, str, dict[str, Any]]]:
     """The /diagnostics statuses of the learner as (name, level, message, values).
 
@@ -266,6 +267,11 @@ def diagnostics_statuses(row: Mapping[str, Any], counters: Mapping[str, Any],
     for key, value in (update_stats or {}).items():
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             training[f'update/{key}'] = float(value)
+    evaluation = row.get('eval') or {}
+    for key in ('mean_return', 'rms_vx', 'fall_rate', 'limits_met'):
+        if key in evaluation:
+            value = evaluation[key]
+            training[f'eval/{key}'] = value if isinstance(value, bool) else float(value)
     dropped = int(counters.get('dropped_messages', 0))
     if counters.get('dropped_recent'):
         train_status = ('warn', f'dropped {dropped} transitions messages with a wrong layout')

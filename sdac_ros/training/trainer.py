@@ -78,7 +78,7 @@ class Trainer:
     def __init__(self, cfg: TrainConfig, collector: str | None = None,
                  num_streams: int | None = None):
         from sdac_ros.agent import SDAC
-        from sdac_ros.task import LocomotionEnv, TaskConfig, observation_dim
+        from sdac_ros.task import COST_NAMES, LocomotionEnv, TaskConfig, observation_dim
         from sim_bridge.robot import load_robot
 
         self.cfg = cfg = replace(cfg, collector=collector or cfg.collector)
@@ -96,7 +96,8 @@ class Trainer:
             limits = self.env.cost_limits
             streams = cfg.num_envs
         else:
-            obs_dim, act_dim = observation_dim(self.spec), self.spec.n_joints
+            obs_dim = observation_dim(self.spec.n_joints, self.spec.n_legs)
+            act_dim = self.spec.n_joints
             num_costs, limits = 3, self.task_cfg.cost_limits
             streams = num_streams or 16
         self.sdac_cfg = build_sdac_config(cfg, limits)
@@ -107,6 +108,12 @@ class Trainer:
         self.elapsed = 0.0          # training wall time, carried across resumes (s)
         self.history: list[dict] = []   # evaluation results
         self._actor_streams: dict[int, int] = {}
+        self._topic_sums = np.zeros(1 + num_costs)   # reward and costs since the last update
+        self._topic_count = 0
+        self.cost_names = tuple(self.env.cost_names) if self.env is not None else COST_NAMES
+        self.cost_limits = tuple(limits)
+        for stale in self.run_dir.glob('.*.tmp'):      # left by a save that was killed
+            stale.unlink(missing_ok=True)
         ckpt = self.run_dir / CHECKPOINT
         if cfg.resume and ckpt.is_file():
             self.agent = SDAC.load(ckpt, device=cfg.device)
@@ -263,6 +270,9 @@ class Trainer:
             stream = self._actor_streams[actor_id] = len(self._actor_streams)
         self.agent.add_segment(stream, arrays)
         n = int(np.asarray(arrays['reward']).shape[0])
+        self._topic_sums[0] += float(np.sum(arrays['reward']))
+        self._topic_sums[1:] += np.asarray(arrays['costs'], dtype=np.float64).reshape(n, -1).sum(0)
+        self._topic_count += n
         self.steps += n
         self.steps_since_update += n
 
@@ -275,7 +285,16 @@ class Trainer:
         stats = self.agent.update()
         self.updates += 1
         self.elapsed += time.perf_counter() - t0
-        stats = {**stats, 'steps': self.steps, 'updates': self.updates}
+        stats = {**stats, 'steps': self.steps, 'updates': self.updates,
+                 'time': round(self.elapsed, 1)}
+        if self._topic_count:
+            # per-step rates over the transitions received since the previous update
+            rates = self._topic_sums / self._topic_count
+            stats['reward_per_step'] = float(rates[0])
+            for name, rate in zip(self.cost_names, rates[1:]):
+                stats[f'cost_{name}'] = float(rate)
+            self._topic_sums[:] = 0.0
+            self._topic_count = 0
         self.logger.write(stats)
         return stats
 
