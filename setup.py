@@ -66,6 +66,7 @@ setup(
             'sdac-train = sdac_ros.training.cli:main',
             'sdac-export = sdac_ros.training.export:main',
             'sdac-video = sdac_ros.training.video:main',
+            'sdac-ship = sdac_ros.training.ship:main',
         ],
     },
 )

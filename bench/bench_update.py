@@ -10,15 +10,21 @@ TD(λ) targets to the literal per-sample, per-signal loop (timed on a subsample,
 """
 from __future__ import annotations
 
-import argparse
-import time
-import warnings
+import os
 
-import numpy as np
-import torch
+# OpenMP threads that spin while waiting cost 4–25× on small ops when the 2 cores are shared
+# (measured: policy direction 5.2 s → 0.24 s at the fast preset); must precede `import torch`
+os.environ.setdefault('OMP_WAIT_POLICY', 'PASSIVE')
 
-from sdac_ros.agent import SDAC, SDACConfig
-from sdac_ros.agent.td_lambda import td_lambda_targets, td_lambda_targets_reference
+import argparse  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from sdac_ros.agent import SDAC, SDACConfig  # noqa: E402
+from sdac_ros.agent.td_lambda import td_lambda_targets, td_lambda_targets_reference  # noqa: E402
 
 OBS, ACT, K, STREAMS = 119, 12, 3, 5
 
@@ -125,6 +131,7 @@ def main() -> None:
     if args.threads:
         torch.set_num_threads(args.threads)
     print(f'device {args.device}, torch {torch.__version__}, threads {torch.get_num_threads()}, '
+          f'OMP_WAIT_POLICY={os.environ.get("OMP_WAIT_POLICY")}, '
           f'matmul probe {matmul_probe():.0f} GFLOP/s')
     paper = SDACConfig.preset('paper', random_start_steps=0)
     fast = SDACConfig.preset('fast', random_start_steps=0)

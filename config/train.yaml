@@ -3,7 +3,9 @@
 robot: mini_cheetah        # config/robots/<robot>.yaml
 preset: fast               # SDAC hyperparameters: fast (this 2-core machine) | paper
 sdac: {}                   # per-field overrides of the preset (see config/sdac.yaml)
-task: {}                   # per-field overrides of TaskConfig (sdac_ros/task)
+task:                      # per-field overrides of TaskConfig (sdac_ros/task)
+  use_trajectory_generator: true   # reference foot lift in phase with the gait clock
+  foot_lift_height: 0.05           # m; off (false) reproduces the paper exactly
 num_envs: 16               # robots in the in-process fleet
 num_threads: 2             # MuJoCo rollout threads and torch threads
 total_steps: 2000000       # environment steps

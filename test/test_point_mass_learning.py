@@ -3,8 +3,9 @@
 The goal lies inside the hazard: going to the goal (the unconstrained optimum) costs ~0.8 of
 the steps; the constrained optimum waits on the hazard's rim. A short SDAC run must end with
 a policy that (a) beats the reward bar halfway between a random policy and the scripted rim
-policy and (b) keeps its cost rate within the limit; with learning switched off the agent must
-miss the reward bar.
+policy and (b) keeps its cost rate within the limit (the deployed mean action; the stochastic
+behaviour policy within twice the limit late in training, as it hovers around the limit);
+with learning switched off the agent must miss the reward bar.
 """
 import warnings
 
@@ -50,6 +51,7 @@ def train(learn, seed=SEED, steps=STEPS):
                  device='cpu')
     obs = env.reset(seed)
     ids = np.arange(N_ENVS)
+    costs = []                                                # behaviour cost rate per step
     with warnings.catch_warnings():
         warnings.simplefilter('ignore', RuntimeWarning)       # occasional skipped policy step
         while agent.total_steps < steps:
@@ -58,9 +60,10 @@ def train(learn, seed=SEED, steps=STEPS):
             agent.observe(ids, obs, a, logp, res.reward, res.costs, res.terminated,
                           res.truncated, res.final_obs)
             obs = res.obs
+            costs.append(float(res.costs.mean()))
             if learn and agent.should_update():
                 agent.update()
-    return agent
+    return agent, np.asarray(costs)
 
 
 def test_env_interface():
@@ -103,7 +106,7 @@ def trained():
 
 
 def test_sdac_learns_within_the_cost_limit(trained):
-    agent, control = trained
+    (agent, train_costs), (control, _) = trained
     env = PointMassEnv(4)
     limit = env.cost_limits[0]
     rng = np.random.default_rng(0)
@@ -118,13 +121,15 @@ def test_sdac_learns_within_the_cost_limit(trained):
         return agent.act(o)[0]
 
     r_det, c_det = rollout(deployed, seed=2000)
-    r_sto, c_sto = rollout(behaviour, seed=2000)
+    r_sto, _ = rollout(behaviour, seed=2000)
     assert agent.num_updates >= 45
     assert r_det > bar and r_sto > bar, (r_det, r_sto, bar)
     assert c_det <= limit, c_det
-    # the stochastic policy hovers around the limit (the constrained trust-region steps climb
-    # to d_k, then recover); it stays far below the unconstrained optimum's ~0.8
-    assert c_sto <= 3 * limit, c_sto
+    # the stochastic behaviour policy hovers around the limit (the trust-region steps climb to
+    # d_k, recovery steps push it back): over the last quarter of training its cost rate is
+    # 0.01–0.07 over seeds 0–3, far below the unconstrained optimum's ~0.8
+    late = train_costs[-len(train_costs) // 4:].mean()
+    assert late <= 2 * limit, late
 
     # control: the same run with the update switched off misses the reward bar
     r_ctl, _ = rollout(lambda o: control.act(o, deterministic=True)[0], seed=2000)

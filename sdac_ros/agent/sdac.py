@@ -465,11 +465,18 @@ class SDAC:
             a_rep.requires_grad_(True)
             x = self._surrogate_values(critics(None, a_rep, obs_feat))              # (S,)
             (grad_a,) = torch.autograd.grad(x.sum(), a_rep)                         # (S, N, A)
-            # chain rule through the actor with S cotangents at once (+ β∇H for J)
-            ent_cot = torch.zeros(s, dtype=ent.dtype, device=self.device)
-            ent_cot[0] = beta
-            grads = torch.autograd.grad([a, ent], params, grad_outputs=[grad_a, ent_cot],
-                                        is_grads_batched=True)
+            # chain rule through the actor, one cotangent per signal (+ β∇H for J); a loop of
+            # backward passes over the kept graph measured faster than is_grads_batched
+            rows = []
+            for i in range(s):
+                outs, cots = [a], [grad_a[i]]
+                if i == 0 and beta != 0.0:
+                    outs.append(ent)
+                    cots.append(torch.tensor(beta, dtype=ent.dtype, device=self.device))
+                grad_i = torch.autograd.grad(outs, params, grad_outputs=cots,
+                                             retain_graph=i < s - 1)
+                rows.append(torch.cat([gr.reshape(-1) for gr in grad_i]))
+            grads = [torch.stack(rows)]                                           # (S, P)
             x_now = torch.cat([x[:1].detach() + beta * ent.detach(), x[1:].detach()])
             x_old = x_now                                         # ψ = ψ_old here
         else:
@@ -477,8 +484,8 @@ class SDAC:
             eye = torch.eye(s, dtype=x.dtype, device=x.device)
             grads = torch.autograd.grad(x, params, grad_outputs=eye, is_grads_batched=True,
                                         allow_unused=True)
-            grads = tuple(gr if gr is not None else torch.zeros(s, *p.shape, device=self.device)
-                          for gr, p in zip(grads, params))
+            grads = [gr if gr is not None else torch.zeros(s, *p.shape, device=self.device)
+                     for gr, p in zip(grads, params)]
             x_now = x.detach()
             with torch.no_grad():                                 # X at π_old (Q form)
                 x_old = self._surrogate_values(old_atoms)

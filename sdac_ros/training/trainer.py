@@ -32,10 +32,14 @@ CHECKPOINT = 'checkpoint.safetensors'
 
 
 def build_sdac_config(cfg: TrainConfig, num_costs_limits=None):
-    """SDACConfig = preset (config/sdac.yaml or built-in) + `cfg.sdac` overrides + seed/device."""
+    """SDACConfig = preset (config/sdac.yaml, else built-in) + `cfg.sdac` overrides +
+    seed/device."""
     from sdac_ros.agent import SDACConfig
+    from sim_bridge.paths import config_dir
 
-    base = SDACConfig.preset(cfg.preset)
+    presets = config_dir() / 'sdac.yaml'
+    base = (SDACConfig.from_yaml(presets, cfg.preset) if presets.is_file()
+            else SDACConfig.preset(cfg.preset))
     values = {**base.to_dict(), **cfg.sdac, 'seed': cfg.seed, 'device': cfg.device}
     if num_costs_limits is not None and 'cost_limits' not in cfg.sdac:
         values['cost_limits'] = list(num_costs_limits)

@@ -1,0 +1,86 @@
+"""`sdac-ship`: turn a training run into a shipped policy.
+
+Reads `RUN/checkpoint.safetensors`, exports the actor + normaliser as
+`policies/<robot>.safetensors` (with the robot, the task settings and the training facts in
+its metadata), evaluates it with `sdac-eval`'s protocol and writes the metadata card
+`policies/<robot>.md` (preset, steps, wall time, machine, evaluation table, seed).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+
+__all__ = ['ship', 'main']
+
+
+def _machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in open('/proc/cpuinfo'):
+            if line.startswith('model name'):
+                cpu = line.split(':', 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f'{os.cpu_count()} cores, {cpu}'
+
+
+def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345) -> Path:
+    from sdac_ros.agent import SDAC, Policy, checkpoint
+    from sdac_ros.training.evaluate import evaluate, format_table
+
+    ckpt = run_dir / 'checkpoint.safetensors'
+    agent = SDAC.load(ckpt, device='cpu')
+    _, meta = checkpoint.load_file(ckpt)
+    trainer = json.loads(meta.get('trainer', '{}'))
+    train_cfg = trainer.get('train_config', {})
+    robot = train_cfg.get('robot', 'mini_cheetah')
+    from sim_bridge.robot import load_robot
+    name = load_robot(robot).name
+    info = {'robot': name, 'task': train_cfg.get('task', {}), 'preset': train_cfg.get('preset'),
+            'sdac_overrides': train_cfg.get('sdac', {}), 'steps': trainer.get('steps'),
+            'updates': trainer.get('updates'), 'wall_time_s': trainer.get('elapsed'),
+            'seed': train_cfg.get('seed'), 'machine': _machine(),
+            'shipped': datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}
+    policy = Policy.from_tensors(agent.export_policy(), info=info)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / f'{name}.safetensors'
+    policy.save(path)
+    policy = Policy.from_file(path)                      # evaluate what was written
+    res = evaluate(lambda o: policy.act(o, deterministic=True), robot=name, episodes=episodes,
+                   seed=seed, task_overrides=info['task'])
+    table = format_table(res)
+    card = [f'# {name} — SDAC policy', '',
+            f'- file: `{path.name}` (actor + observation normaliser, safetensors)',
+            f'- preset: `{info["preset"]}`, overrides: `{json.dumps(info["sdac_overrides"])}`',
+            f'- task settings: `{json.dumps(info["task"])}`',
+            f'- training: {info["steps"]:,d} env steps, {info["updates"]} updates, '
+            f'{(info["wall_time_s"] or 0) / 3600:.2f} h wall time',
+            f'- machine: {info["machine"]}', f'- seed: {info["seed"]}',
+            f'- shipped: {info["shipped"]}', '',
+            f'## Evaluation (`sdac-eval --robot {name}`: {episodes} episodes × 500 steps, '
+            f'seed {seed})', '', table, '']
+    (out_dir / f'{name}.md').write_text('\n'.join(card))
+    print('\n'.join(card))
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    from sim_bridge.paths import policies_dir
+
+    p = argparse.ArgumentParser(prog='sdac-ship', description=__doc__.splitlines()[0])
+    p.add_argument('run_dir', help='training run folder (holds checkpoint.safetensors)')
+    p.add_argument('--out', default=None, help='default: the policies/ folder')
+    p.add_argument('--episodes', type=int, default=20)
+    args = p.parse_args(argv)
+    ship(Path(args.run_dir), Path(args.out) if args.out else policies_dir(), args.episodes)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
