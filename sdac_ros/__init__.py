@@ -8,4 +8,10 @@ Layers, bottom to top (nothing imports upwards):
   sdac_ros.training training loop, evaluation, export
   sdac_ros.nodes    rclpy adapters
 """
+import os as _os
+
+# torch's OpenMP threads spin-wait on each other by default; on a small shared machine that
+# made the trust-region step 5-20x slower. Must be set before torch is imported.
+_os.environ.setdefault('OMP_WAIT_POLICY', 'PASSIVE')
+
 __version__ = '0.1.0'

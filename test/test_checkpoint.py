@@ -124,7 +124,10 @@ def test_policy_export_bytes_and_file(tmp_path):
                                rtol=1e-6, atol=1e-6)
     assert policy.act(obs[0]).shape == (ACT,)
     assert policy.metadata == {'kind': 'sdac_policy', 'obs_dim': OBS, 'act_dim': ACT,
-                               'hidden': [16, 16]}
+                               'hidden': [16, 16], 'info': {}}
+    # facts carried with the weights (robot, task settings) survive bytes and files
+    tagged = Policy.from_tensors(agent.export_policy(), info={'robot': 'r', 'task': {'a': 1}})
+    assert Policy.from_bytes(tagged.to_bytes()).info == {'robot': 'r', 'task': {'a': 1}}
     blob = policy.to_bytes()
     again = Policy.from_bytes(blob)
     np.testing.assert_array_equal(again.act(obs), policy.act(obs))

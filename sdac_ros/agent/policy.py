@@ -6,6 +6,7 @@ read from the weight shapes and cross-checked against the blob's metadata.
 """
 from __future__ import annotations
 
+import json
 import math
 import re
 from pathlib import Path
@@ -48,6 +49,19 @@ def _architecture(tensors: dict[str, torch.Tensor]) -> dict[str, Any]:
     return {'obs_dim': obs_dim, 'act_dim': int(head.shape[0] // 2), 'hidden': hidden}
 
 
+def _info_of(meta: dict[str, Any]) -> dict[str, Any]:
+    """The `info` of a policy blob; for an agent checkpoint written by the trainer, the robot
+    and task settings of its training run."""
+    if meta.get('kind') == 'sdac_policy':
+        info = meta.get('info', {})
+        return dict(info) if isinstance(info, dict) else {}
+    try:
+        train = json.loads(meta.get('trainer', '{}')).get('train_config', {})
+    except (TypeError, ValueError):
+        return {}
+    return {k: train[k] for k in ('robot', 'task', 'preset', 'seed') if k in train}
+
+
 def _policy_tensors_from_agent(tensors: dict[str, torch.Tensor], meta: dict[str, Any],
                                origin: str) -> dict[str, torch.Tensor]:
     """The inference tensors of an SDAC agent checkpoint (same as SDAC.export_policy)."""
@@ -72,7 +86,10 @@ def _policy_tensors_from_agent(tensors: dict[str, torch.Tensor], meta: dict[str,
 class Policy:
     """π(a|s) for deployment: a = tanh(μ(normalise(s))) (deterministic) or a sample."""
 
-    def __init__(self, tensors: dict[str, torch.Tensor]) -> None:
+    def __init__(self, tensors: dict[str, torch.Tensor], info: dict[str, Any] | None = None
+                 ) -> None:
+        #: free-form facts carried with the weights (robot, task settings, training facts)
+        self.info: dict[str, Any] = dict(info or {})
         arch = _architecture(tensors)
         self.obs_dim, self.act_dim = arch['obs_dim'], arch['act_dim']
         self.hidden = tuple(arch['hidden'])
@@ -136,12 +153,13 @@ class Policy:
     @property
     def metadata(self) -> dict[str, Any]:
         return {'kind': 'sdac_policy', 'obs_dim': self.obs_dim, 'act_dim': self.act_dim,
-                'hidden': list(self.hidden)}
+                'hidden': list(self.hidden), 'info': self.info}
 
     # --- (de)serialisation --------------------------------------------------------------------
     @classmethod
-    def from_tensors(cls, tensors: dict[str, torch.Tensor]) -> Policy:
-        return cls(tensors)
+    def from_tensors(cls, tensors: dict[str, torch.Tensor],
+                     info: dict[str, Any] | None = None) -> Policy:
+        return cls(tensors, info)
 
     def to_bytes(self) -> bytes:
         """safetensors bytes (with metadata) for files and the ROS weights message."""
@@ -166,8 +184,8 @@ class Policy:
 
     @classmethod
     def from_bytes(cls, data: bytes) -> Policy:
-        tensors, _ = cls._unpack(data)
-        return cls(tensors)
+        tensors, meta = cls._unpack(data)
+        return cls(tensors, _info_of(meta))
 
     def save(self, path: str | Path) -> None:
         ckpt.atomic_write_bytes(path, self.to_bytes())
@@ -177,8 +195,8 @@ class Policy:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f'policy file not found: {path}')
-        tensors, _ = cls._unpack(path.read_bytes(), str(path))
-        return cls(tensors)
+        tensors, meta = cls._unpack(path.read_bytes(), str(path))
+        return cls(tensors, _info_of(meta))
 
     # --- inference ----------------------------------------------------------------------------
     def act(self, obs: Any, deterministic: bool = True,

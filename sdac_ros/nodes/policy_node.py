@@ -322,7 +322,8 @@ class PolicyNode(Node):
 
     @staticmethod
     def _metadata(policy) -> dict:
-        meta = getattr(policy, 'metadata', None)
+        # Policy.info: robot and task settings the policy was trained with (may be empty)
+        meta = getattr(policy, 'info', None)
         return dict(meta) if isinstance(meta, dict) else {}
 
     def _check_policy(self, policy) -> None:

@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f'sdac-eval: no policy at {path}', file=sys.stderr)
         return 2
     policy = Policy.from_file(path)
-    task_overrides = policy.metadata.get('task', {}) if hasattr(policy, 'metadata') else {}
+    task_overrides = policy.info.get('task', {})
     res = evaluate(lambda o: policy.act(o, deterministic=True), robot=args.robot,
                    episodes=args.episodes, steps=args.steps, seed=args.seed,
                    task_overrides=task_overrides)

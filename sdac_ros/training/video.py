@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out) if args.out else Path('docs/media') / f'{spec.name}.gif'
     render_policy(lambda o: policy.act(o, deterministic=True), spec.name, out,
                   args.width, args.height, args.fps,
-                  task_overrides=policy.metadata.get('task', {}))
+                  task_overrides=policy.info.get('task', {}))
     return 0
 
 
