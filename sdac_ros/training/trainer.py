@@ -164,7 +164,8 @@ class Trainer:
 
     def policy_bytes(self) -> bytes:
         from sdac_ros.agent import Policy
-        return Policy.from_tensors(self.agent.export_policy()).to_bytes()
+        return Policy.from_tensors(self.agent.export_policy(),
+                                   info=self.policy_metadata()).to_bytes()
 
     def policy_metadata(self) -> dict[str, Any]:
         return {'robot': self.spec.name, 'preset': self.cfg.preset, 'steps': self.steps,
@@ -248,6 +249,11 @@ class Trainer:
             return float('nan')
         return self.elapsed / self.steps * max(self.cfg.total_steps - self.steps, 0)
 
+    def best_rms_vx(self) -> float:
+        """Lowest v_x tracking error among earlier saved best policies (inf if none)."""
+        saved = [h['rms_vx'] for h in self.history if h.get('saved_best')]
+        return min(saved, default=float('inf'))
+
     def run_evaluation(self) -> dict[str, Any]:
         from sdac_ros.training.evaluate import evaluate
 
@@ -258,6 +264,12 @@ class Trainer:
         d = res.to_dict()
         d.update(steps=self.steps, time=round(self.elapsed, 1), eval_seconds=time.perf_counter() - t0)
         self.history.append(d)
+        if res.limits_met and res.fall_rate == 0.0 and res.rms_vx < self.best_rms_vx():
+            # the best policy so far that keeps every limit: what `sdac-ship` would ship
+            from sdac_ros.agent import Policy
+            Policy.from_tensors(self.agent.export_policy(), info=self.policy_metadata()).save(
+                self.run_dir / 'best_policy.safetensors')
+            d['saved_best'] = True
         flat = {k: v for k, v in d.items() if not isinstance(v, list)}
         for name, rate in zip(res.cost_names, res.cost_rates):
             flat[f'cost_{name}'] = rate

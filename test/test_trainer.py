@@ -1,0 +1,70 @@
+"""The training loop: exact resume after an interruption, evaluation and logs."""
+import csv
+
+import numpy as np
+import pytest
+import torch
+
+from sdac_ros.training import TrainConfig, Trainer, format_progress
+
+TINY_SDAC = {'random_start_steps': 200, 'update_every': 100, 'batch_size': 200,
+             'latest_steps': 100, 'segment_length': 25, 'actor_hidden': (16, 16),
+             'critic_hidden': (16, 16), 'critic_epochs': 2, 'torch_threads': 1}
+
+
+def tiny(run_dir, total_steps, **kw):
+    return TrainConfig(robot='mini_cheetah', num_envs=4, num_threads=1, total_steps=total_steps,
+                       run_dir=str(run_dir), seed=3, eval_every=0, sdac=dict(TINY_SDAC),
+                       task={'episode_length': 50}, **kw)
+
+
+def actor_params(trainer):
+    return torch.nn.utils.parameters_to_vector(trainer.agent.actor.parameters()).detach()
+
+
+def run(trainer):
+    rows = list(trainer.iterate())
+    trainer.close()
+    return rows
+
+
+def test_interrupted_and_resumed_run_ends_where_the_uninterrupted_one_does(tmp_path):
+    total = 4 * 50 * 4                        # 4 episode rounds of 4 robots × 50 steps
+    straight = Trainer(tiny(tmp_path / 'a', total, resume=False))
+    run(straight)
+    # the same run, stopped after 2 rounds (a new process would start from the checkpoint)
+    first = Trainer(tiny(tmp_path / 'b', total // 2, resume=False))
+    run(first)
+    assert first.updates > 0
+    resumed = Trainer(tiny(tmp_path / 'b', total, resume=True))
+    assert resumed.steps == total // 2 and resumed.rounds == 2
+    run(resumed)
+    assert resumed.steps == straight.steps and resumed.updates == straight.updates
+    a, b = actor_params(straight), actor_params(resumed)
+    assert not torch.equal(a, actor_params(Trainer(tiny(tmp_path / 'c', 0, resume=False))))
+    torch.testing.assert_close(b, a, rtol=1e-5, atol=1e-6)
+
+
+def test_progress_log_and_evaluation(tmp_path):
+    cfg = tiny(tmp_path / 'e', 2 * 4 * 50, resume=False)
+    cfg.eval_every, cfg.eval_episodes = 200, 2
+    trainer = Trainer(cfg)
+    rows = run(trainer)
+    assert [r['steps'] for r in rows] == [200, 400]
+    line = format_progress(rows[-1])
+    assert 'tilt=' in line and 'contact_timing=' in line and 'eval:' in line
+    with open(tmp_path / 'e' / 'progress.csv') as f:
+        logged = list(csv.DictReader(f))
+    assert len(logged) == 2 and 'cost_tilt' in logged[0] and 'critic_loss/reward' in logged[1]
+    ev = rows[-1]['eval']
+    assert ev['episodes'] == 2 and len(ev['cost_rates']) == 3
+    assert np.isfinite(ev['mean_return'])
+
+
+def test_bad_training_config_is_named():
+    with pytest.raises(ValueError, match='num_envs'):
+        TrainConfig(num_envs=0)
+    with pytest.raises(KeyError, match='batchsize'):
+        TrainConfig.from_dict({'batchsize': 3})
+    with pytest.raises(ValueError, match='preset'):
+        TrainConfig(preset='slow')
