@@ -594,7 +594,7 @@ class PolicyNode(Node):
 
     def _leave_safe_stand(self) -> None:
         self.mode = 'running'
-        self.get_logger().info('/joint_states back: leaving the safe stand')
+        self.get_logger().info('/joint_states back: leaving the safe stand, running the policy')
         self._restart_controller()
         self._processed_ns = None
         if self.collect:

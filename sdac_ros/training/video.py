@@ -29,8 +29,7 @@ def render_policy(policy, robot: str, out: Path, width: int = 320, height: int =
 
     from sdac_ros.task import LocomotionEnv, TaskConfig
 
-    control_dt = None
-    total_steps = None
+    total_steps = 0
     env = LocomotionEnv(robot=robot, num_envs=1, seed=seed,
                         config=TaskConfig(**{**(task_overrides or {}), 'episode_length': 10 ** 6}))
     model = env.fleet.model
@@ -64,7 +63,7 @@ def render_policy(policy, robot: str, out: Path, width: int = 320, height: int =
         renderer.close()
         env.close()
     out.parent.mkdir(parents=True, exist_ok=True)
-    frames = [f.convert('P', palette=Image.ADAPTIVE, colors=64) for f in frames]
+    frames = [f.convert('P', palette=Image.ADAPTIVE, colors=32) for f in frames]
     frames[0].save(out, save_all=True, append_images=frames[1:], loop=0,
                    duration=int(1000 / fps), optimize=True)
     print(f'sdac-video: {len(frames)} frames of {total_steps} control steps -> {out} '
@@ -81,9 +80,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--robot', default='mini_cheetah')
     p.add_argument('--policy', default=None, help='default: policies/<robot>.safetensors')
     p.add_argument('--out', default=None, help='default: docs/media/<robot>.gif')
-    p.add_argument('--width', type=int, default=320)
-    p.add_argument('--height', type=int, default=240)
-    p.add_argument('--fps', type=int, default=10)
+    p.add_argument('--width', type=int, default=240)
+    p.add_argument('--height', type=int, default=180)
+    p.add_argument('--fps', type=int, default=8)
     args = p.parse_args(argv)
     spec = load_robot(args.robot)
     path = Path(args.policy) if args.policy else policies_dir() / f'{spec.name}.safetensors'
