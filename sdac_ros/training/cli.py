@@ -8,6 +8,8 @@ import sys
 
 from sim_bridge.paths import config_dir
 
+from sdac_ros.training.errors import cli_errors
+
 __all__ = ['main']
 
 
@@ -24,6 +26,7 @@ def parse_assignments(items: list[str], flag: str) -> dict:
     return out
 
 
+@cli_errors('sdac-train')
 def main(argv: list[str] | None = None) -> int:
     from sdac_ros.training import TrainConfig, Trainer, format_progress
 

@@ -14,6 +14,8 @@ from typing import Callable
 
 import numpy as np
 
+from sdac_ros.training.errors import cli_errors
+
 __all__ = ['EvalResult', 'evaluate', 'format_table', 'main']
 
 
@@ -100,6 +102,7 @@ def format_table(res: EvalResult, title: str = '') -> str:
     return '\n'.join(lines)
 
 
+@cli_errors('sdac-eval')
 def main(argv: list[str] | None = None) -> int:
     from sdac_ros.agent import Policy
     from sim_bridge.paths import policies_dir

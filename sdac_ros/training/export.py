@@ -14,6 +14,8 @@ from pathlib import Path
 import torch
 from torch import nn
 
+from sdac_ros.training.errors import cli_errors
+
 __all__ = ['DeterministicActor', 'export_torchscript', 'export_onnx', 'main']
 
 
@@ -57,6 +59,7 @@ def export_onnx(policy, path: Path) -> Path:
     return path
 
 
+@cli_errors('sdac-export')
 def main(argv: list[str] | None = None) -> int:
     from sdac_ros.agent import Policy
 

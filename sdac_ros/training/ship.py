@@ -15,6 +15,8 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
+from sdac_ros.training.errors import cli_errors
+
 __all__ = ['ship', 'main']
 
 
@@ -30,7 +32,10 @@ def _machine() -> str:
     return f'{os.cpu_count()} cores, {cpu}'
 
 
-def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345) -> Path:
+def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
+         best: bool = False) -> Path:
+    """Export the run's current actor (or, with `best`, the run's best_policy.safetensors:
+    the best evaluation so far that kept every limit without a fall) and write its card."""
     from sdac_ros.agent import SDAC, Policy, checkpoint
     from sdac_ros.training.evaluate import evaluate, format_table
 
@@ -47,7 +52,18 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345) ->
             'updates': trainer.get('updates'), 'wall_time_s': trainer.get('elapsed'),
             'seed': train_cfg.get('seed'), 'machine': _machine(),
             'shipped': datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}
-    policy = Policy.from_tensors(agent.export_policy(), info=info)
+    if best:
+        best_file = run_dir / 'best_policy.safetensors'
+        if not best_file.is_file():
+            raise FileNotFoundError(f'{best_file}: no evaluation of this run kept every limit')
+        chosen = Policy.from_file(best_file)
+        info.update(steps=chosen.info.get('steps', info['steps']), source='best evaluation')
+        for h in trainer.get('history', []):
+            if h.get('saved_best') and h.get('steps') == info['steps']:
+                info['wall_time_s'] = h.get('time', info['wall_time_s'])
+        policy = Policy.from_tensors(chosen.tensors(), info=info)
+    else:
+        policy = Policy.from_tensors(agent.export_policy(), info=info)
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / f'{name}.safetensors'
     policy.save(path)
@@ -59,8 +75,9 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345) ->
             f'- file: `{path.name}` (actor + observation normaliser, safetensors)',
             f'- preset: `{info["preset"]}`, overrides: `{json.dumps(info["sdac_overrides"])}`',
             f'- task settings: `{json.dumps(info["task"])}`',
-            f'- training: {info["steps"]:,d} env steps, {info["updates"]} updates, '
-            f'{(info["wall_time_s"] or 0) / 3600:.2f} h wall time',
+            f'- training: {info["steps"]:,d} env steps, '
+            f'{(info["wall_time_s"] or 0) / 3600:.2f} h wall time'
+            + (' (best evaluation of the run)' if best else f', {info["updates"]} updates'),
             f'- machine: {info["machine"]}', f'- seed: {info["seed"]}',
             f'- shipped: {info["shipped"]}', '',
             f'## Evaluation (`sdac-eval --robot {name}`: {episodes} episodes × 500 steps, '
@@ -70,6 +87,7 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345) ->
     return path
 
 
+@cli_errors('sdac-ship')
 def main(argv: list[str] | None = None) -> int:
     from sim_bridge.paths import policies_dir
 
@@ -77,8 +95,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('run_dir', help='training run folder (holds checkpoint.safetensors)')
     p.add_argument('--out', default=None, help='default: the policies/ folder')
     p.add_argument('--episodes', type=int, default=20)
+    p.add_argument('--best', action='store_true',
+                   help='ship best_policy.safetensors (best evaluation within every limit)')
     args = p.parse_args(argv)
-    ship(Path(args.run_dir), Path(args.out) if args.out else policies_dir(), args.episodes)
+    ship(Path(args.run_dir), Path(args.out) if args.out else policies_dir(), args.episodes,
+         best=args.best)
     return 0
 
 

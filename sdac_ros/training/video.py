@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sdac_ros.training.errors import cli_errors
+
 __all__ = ['COMMAND_SEQUENCE', 'render_policy', 'main']
 
 #: (seconds, v_x m/s, ω_z rad/s): forward, turn, backward, stop
@@ -71,6 +73,7 @@ def render_policy(policy, robot: str, out: Path, width: int = 320, height: int =
     return out
 
 
+@cli_errors('sdac-video')
 def main(argv: list[str] | None = None) -> int:
     from sdac_ros.agent import Policy
     from sim_bridge.paths import policies_dir

@@ -1,0 +1,68 @@
+"""Command-line tools: evaluation table, shipping a run, errors on bad input, video."""
+import os
+import subprocess
+import sys
+
+import pytest
+
+from sdac_ros.training import TrainConfig, Trainer
+from sdac_ros.training.evaluate import main as eval_main
+from sdac_ros.training.ship import ship
+
+TINY = {'random_start_steps': 100, 'update_every': 100, 'batch_size': 100, 'latest_steps': 50,
+        'segment_length': 25, 'actor_hidden': (16, 16), 'critic_hidden': (16, 16),
+        'critic_epochs': 1, 'torch_threads': 1}
+
+
+@pytest.fixture(scope='module')
+def run_dir(tmp_path_factory):
+    path = tmp_path_factory.mktemp('run')
+    cfg = TrainConfig(robot='mini_cheetah', num_envs=2, num_threads=1, total_steps=2 * 2 * 50,
+                      run_dir=str(path), eval_every=100, eval_episodes=2, sdac=dict(TINY),
+                      task={'episode_length': 50, 'use_trajectory_generator': True})
+    trainer = Trainer(cfg)
+    list(trainer.iterate())
+    trainer.close()
+    return path
+
+
+def test_ship_writes_policy_and_card_then_eval_reads_it(run_dir, tmp_path, capsys):
+    path = ship(run_dir, tmp_path, episodes=2)
+    card = (tmp_path / 'mini_cheetah.md').read_text()
+    assert path.is_file() and '| every cost limit holds |' in card
+    assert '"use_trajectory_generator": true' in card      # task settings travel with it
+    from sdac_ros.agent import Policy
+    assert Policy.from_file(path).info['task']['use_trajectory_generator'] is True
+    capsys.readouterr()
+    assert eval_main(['--robot', 'mini_cheetah', '--policy', str(path), '--episodes', '2',
+                      '--steps', '20']) == 0
+    out = capsys.readouterr().out
+    assert 'RMS v_x' in out and 'cost rate contact_timing' in out and 'fall rate' in out
+
+
+def test_cli_bad_input_is_one_clear_line(tmp_path, capsys):
+    assert eval_main(['--robot', 'no_such_robot']) == 2
+    err = capsys.readouterr().err
+    assert 'unknown robot' in err and 'mini_cheetah' in err
+    bogus = tmp_path / 'bogus.safetensors'
+    bogus.write_bytes(b'not a safetensors file')
+    assert eval_main(['--robot', 'mini_cheetah', '--policy', str(bogus)]) == 2
+    assert 'sdac-eval: error' in capsys.readouterr().err
+
+
+def test_video_renders_a_gif(run_dir, tmp_path):
+    env = dict(os.environ, MUJOCO_GL=os.environ.get('MUJOCO_GL', 'osmesa'))
+    probe = subprocess.run([sys.executable, '-c', 'import mujoco; m = mujoco.MjModel.from_xml_string('
+                            '"<mujoco/>"); r = mujoco.Renderer(m, 8, 8); r.close()'],
+                           env=env, capture_output=True, timeout=60)
+    if probe.returncode != 0:
+        pytest.skip('no offscreen OpenGL here (install libosmesa6 for MUJOCO_GL=osmesa)')
+    out = tmp_path / 'v.gif'
+    proc = subprocess.run([sys.executable, '-m', 'sdac_ros.training.video', '--robot',
+                           'mini_cheetah', '--policy', str(run_dir / 'checkpoint.safetensors'),
+                           '--out', str(out), '--width', '64', '--height', '48', '--fps', '2'],
+                          env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    from PIL import Image
+    with Image.open(out) as im:
+        assert im.n_frames > 10 and im.size == (64, 48)
