@@ -648,12 +648,14 @@ def spin_node(node: Node) -> None:
     rclpy.spin(node)
 
 
-def main(args=None) -> None:
-    """Console script `sim_bridge_node`."""
+def run_node(factory, args=None) -> None:
+    """init → build the node → spin until Ctrl-C / SIGTERM → destroy → shutdown (Jazzy form).
+
+    Shared by the console scripts of sim_bridge_node and policy_node."""
     rclpy.init(args=args)
     node = None
     try:
-        node = SimBridgeNode()
+        node = factory()
         spin_node(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -664,6 +666,11 @@ def main(args=None) -> None:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def main(args=None) -> None:
+    """Console script `sim_bridge_node`."""
+    run_node(SimBridgeNode, args)
 
 
 if __name__ == '__main__':

@@ -48,13 +48,11 @@ from collections import deque
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
@@ -63,7 +61,7 @@ from std_srvs.srv import Trigger
 
 from sdac_ros.nodes import messages as msgs
 from sdac_ros.task import CenterOfMass, LocomotionController, TaskConfig, costs, reward
-from sim_bridge.node import spin_node
+from sim_bridge.node import run_node
 
 __all__ = ['PolicyNode', 'load_policy', 'random_policy', 'sample_with_log_prob', 'main']
 
@@ -658,20 +656,7 @@ def _tensor_shapes(policy) -> dict:
 
 def main(args=None) -> None:
     """Console script `policy_node`."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PolicyNode()
-        spin_node(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:        # rclpy.RCLError
-        if rclpy.ok():          # a real error, not a publish cut short by Ctrl-C / SIGTERM
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(PolicyNode, args)
 
 
 if __name__ == '__main__':

@@ -87,8 +87,8 @@ def format_table(res: EvalResult, title: str = '') -> str:
     lines = []
     if title:
         lines.append(title)
-    lines.append(f'| metric | value | limit | ok |')
-    lines.append(f'|---|---|---|---|')
+    lines.append('| metric | value | limit | ok |')
+    lines.append('|---|---|---|---|')
     lines.append(f'| episodes × steps | {res.episodes} × {res.steps} | | |')
     lines.append(f'| mean return | {res.mean_return:.2f} | | |')
     lines.append(f'| RMS v_x − v_x^cmd (m/s) | {res.rms_vx:.3f} | 0.25 | '

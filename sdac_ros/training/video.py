@@ -11,7 +11,6 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
 
 from sdac_ros.training.errors import cli_errors
 
