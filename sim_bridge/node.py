@@ -291,10 +291,11 @@ CMD_REPEAT = 25              # random mode: re-publish an unchanged command ever
 COMMAND_SOURCES = ('topic', 'random')
 
 
-def _descriptor(description: str, lo: float | None = None, hi: float | None = None,
-                integer: bool = False, read_only: bool = False,
-                choices: Sequence[str] = ()) -> ParameterDescriptor:
-    """A ParameterDescriptor with a description, an optional range and allowed values."""
+def parameter_descriptor(description: str, lo: float | None = None, hi: float | None = None,
+                         integer: bool = False, read_only: bool = False,
+                         choices: Sequence[str] = ()) -> ParameterDescriptor:
+    """A ParameterDescriptor with a description, an optional range and allowed values
+    (shared by the nodes of sim_bridge and sdac_ros)."""
     d = ParameterDescriptor(description=description, read_only=read_only)
     if choices:
         d.additional_constraints = 'one of: ' + ', '.join(choices)
@@ -440,41 +441,41 @@ class SimBridgeNode(Node):
         from sim_bridge.robot import known_robots
 
         specs = {
-            'robot': ('mini_cheetah', _descriptor(
+            'robot': ('mini_cheetah', parameter_descriptor(
                 'robot name (config/robots/<robot>.yaml) or a path to a robot YAML file',
                 read_only=True, choices=known_robots())),
-            'mode': ('lockstep', _descriptor(
+            'mode': ('lockstep', parameter_descriptor(
                 'lockstep: one control step per /joint_commands message; realtime: a wall '
                 'timer steps the physics with the latest targets', read_only=True,
                 choices=MODES)),
-            'command_source': ('topic', _descriptor(
+            'command_source': ('topic', parameter_descriptor(
                 'topic: the user publishes /cmd_vel; random: sample the paper\'s training '
                 'command per episode and publish it on cmd_vel (on change and every 0.5 s '
                 'of sim time)', read_only=True,
                 choices=COMMAND_SOURCES)),
-            'publish_rate': (50.0, _descriptor(
+            'publish_rate': (50.0, parameter_descriptor(
                 'state publishing rate, Hz of sim time (control rate / k; lockstep: the '
                 'control rate)', 1.0, 1000.0, read_only=True)),
-            'realtime_factor': (1.0, _descriptor(
+            'realtime_factor': (1.0, parameter_descriptor(
                 'realtime mode: sim seconds per wall second', 0.05, 20.0, read_only=True)),
-            'seed': (0, _descriptor('seed of the reset noise and the random commands',
+            'seed': (0, parameter_descriptor('seed of the reset noise and the random commands',
                                     0, 2**31 - 1, integer=True, read_only=True)),
-            'viewer': (False, _descriptor(
+            'viewer': (False, parameter_descriptor(
                 'open the MuJoCo passive viewer (needs a display)', read_only=True)),
-            'episode_length': (500, _descriptor(
+            'episode_length': (500, parameter_descriptor(
                 'control steps per random-command episode', 1, 1_000_000, integer=True,
                 read_only=True)),
-            'auto_reset': (False, _descriptor(
+            'auto_reset': (False, parameter_descriptor(
                 'reset the robot at the end of every episode_length control steps',
                 read_only=True)),
-            'lockstep_heartbeat': (0.5, _descriptor(
+            'lockstep_heartbeat': (0.5, parameter_descriptor(
                 'lockstep: re-publish the last state after this many wall seconds without a '
                 'command', 0.01, 60.0, read_only=True)),
-            'diagnostics_period': (1.0, _descriptor(
+            'diagnostics_period': (1.0, parameter_descriptor(
                 'wall seconds between /diagnostics messages (also sent on a fall)',
                 0.05, 60.0, read_only=True)),
-            'odom_frame': ('odom', _descriptor('frame id of /odom', read_only=True)),
-            'base_frame': ('base_link', _descriptor(
+            'odom_frame': ('odom', parameter_descriptor('frame id of /odom', read_only=True)),
+            'base_frame': ('base_link', parameter_descriptor(
                 'frame id of the base (odom child frame, IMU frame)', read_only=True)),
         }
         return {name: self.declare_parameter(name, default, desc).value

@@ -51,7 +51,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -61,7 +61,7 @@ from std_srvs.srv import Trigger
 
 from sdac_ros.nodes import messages as msgs
 from sdac_ros.task import CenterOfMass, LocomotionController, TaskConfig, costs, reward
-from sim_bridge.node import run_node
+from sim_bridge.node import parameter_descriptor, run_node
 
 __all__ = ['PolicyNode', 'load_policy', 'random_policy', 'sample_with_log_prob', 'main']
 
@@ -73,17 +73,8 @@ _STATE_TOPICS = ('joint_states', 'imu', 'odom', 'foot_contacts')
 def _descriptor(description: str, lo: float | None = None, hi: float | None = None,
                 integer: bool = False, read_only: bool = True,
                 choices: tuple[str, ...] = ()) -> ParameterDescriptor:
-    """A ParameterDescriptor with a description, an optional range and allowed values."""
-    d = ParameterDescriptor(description=description, read_only=read_only)
-    if choices:
-        d.additional_constraints = 'one of: ' + ', '.join(choices)
-    if lo is not None and hi is not None:
-        if integer:
-            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
-        else:
-            d.floating_point_range = [FloatingPointRange(from_value=float(lo),
-                                                         to_value=float(hi), step=0.0)]
-    return d
+    """parameter_descriptor with read-only parameters by default."""
+    return parameter_descriptor(description, lo, hi, integer, read_only, choices)
 
 
 def random_policy(obs_dim: int, act_dim: int, seed: int = 0, preset: str = 'fast'):
