@@ -2,7 +2,8 @@
 # documented in sdac_ros/training/config.py:TrainConfig).
 robot: mini_cheetah        # config/robots/<robot>.yaml
 preset: fast               # SDAC hyperparameters: fast (this 2-core machine) | paper
-sdac: {}                   # per-field overrides of the preset (see config/sdac.yaml)
+sdac:                      # per-field overrides of the preset (see config/sdac.yaml)
+  critic_epochs: 20        # 4x the fast preset: cost critics lag the policy less (docs/sessions)
 task:                      # per-field overrides of TaskConfig (sdac_ros/task)
   use_trajectory_generator: true   # reference foot lift in phase with the gait clock
   foot_lift_height: 0.05           # m; off (false) reproduces the paper exactly

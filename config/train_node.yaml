@@ -5,7 +5,7 @@
     # --- the training run (TrainConfig) ---
     robot: mini_cheetah          # config/robots/<robot>.yaml (or a path to a robot YAML)
     preset: fast                 # SDAC hyperparameters: fast | paper
-    sdac: '{}'                   # SDACConfig overrides: '{batch_size: 2000}' or 'batch_size=2000'
+    sdac: '{critic_epochs: 20}'  # SDACConfig overrides: '{batch_size: 2000}' or 'batch_size=2000'
     task: '{use_trajectory_generator: true, foot_lift_height: 0.05}'  # TaskConfig overrides
                                  # (reference foot lift on for Mini-Cheetah; '{}' = paper)
     num_envs: 16                 # local: robots in the in-process fleet
