@@ -658,6 +658,16 @@ def policy_direction(
                              info)
 
     # Infeasible: gradient integration (supplement eq. 1) with the slack ζ.
+    return _integrate(g, W, S, F, d, eps, zeta, K, info,
+                      'zero or non-finite gradient-integration step', r=r)
+
+
+def _integrate(g: torch.Tensor, W: torch.Tensor, S: np.ndarray, F: np.ndarray, d: np.ndarray,
+               eps: float, zeta: float, K: int, info: dict, empty_reason: str,
+               r: Optional[np.ndarray] = None) -> StepDirection:
+    """Gradient integration from H⁻¹B = W and S = BᵀH⁻¹B: the dual QP (OSQP), its fallback
+    when OSQP fails, and the step scaled to the trust region. With r = BᵀH⁻¹g, the predicted
+    change of the objective, ΔJ ≈ rᵀ(−scale·λ), is recorded too."""
     c_rec = constraint_offsets(np.diag(S), F, d, eps, zeta)
     info['c_recovery'] = c_rec
     qp = min_norm_multipliers(S, c_rec)
@@ -667,8 +677,9 @@ def policy_direction(
                                   f'OSQP gradient-integration QP not solved ({qp.status})')
     step = _recovery_step(g, W, S, c_rec, qp.lam, eps, info)
     if step is None:
-        return _none_step(g, K, 'zero or non-finite gradient-integration step', info)
-    step.info['predicted_dJ'] = float(r @ (-step.info['scale'] * qp.lam))
+        return _none_step(g, K, empty_reason, info)
+    if r is not None:
+        step.info['predicted_dJ'] = float(r @ (-step.info['scale'] * qp.lam))
     return step
 
 
@@ -701,17 +712,9 @@ def gradient_integration(
     if not bool(torch.isfinite(W).all()):
         return _none_step(zero, K, 'non-finite conjugate-gradient solution', info)
     S, s_min = _psd((B.double().t() @ W.double()).cpu().numpy())
-    c_rec = constraint_offsets(np.diag(S), F, d, eps, zeta)
-    info.update(S=S, S_min_eig=s_min, c_recovery=c_rec)
-    qp = min_norm_multipliers(S, c_rec)
-    info['solver_status'] = qp.status
-    if not qp.solved:
-        return _fallback_recovery(zero, W, S, F, d, eps, zeta, info,
-                                  f'OSQP gradient-integration QP not solved ({qp.status})')
-    step = _recovery_step(zero, W, S, c_rec, qp.lam, eps, info)
-    if step is None:
-        return _none_step(zero, K, 'nothing to recover (zero gradient-integration step)', info)
-    return step
+    info.update(S=S, S_min_eig=s_min)
+    return _integrate(zero, W, S, F, d, eps, zeta, K, info,
+                      'nothing to recover (zero gradient-integration step)')
 
 
 # ---------------------------------------------------------------------------------------------
