@@ -48,6 +48,11 @@ class TaskConfig:
     foot_lift_height: float = 0.05
     """Peak reference foot lift of the trajectory generator, m (used only when it is on)."""
 
+    stride_gain: float = 0.0
+    """g of the command-driven stride of the trajectory generator (sdac_ros/task/trajectory.py):
+    in the planned stance each reference foot sweeps backwards at g·(v_x^cmd − ω_z^cmd·y_i);
+    0 = foot lift only (the reference pose does not step). Used only when the TG is on."""
+
     resample_commands: bool = True
     """Draw a new command per episode from the robot's command ranges; else `fixed_command`."""
 
@@ -69,6 +74,8 @@ class TaskConfig:
             raise ValueError(f'fixed_command needs 3 values, got {len(self.fixed_command)}')
         if self.foot_lift_height < 0.0:
             raise ValueError(f'foot_lift_height must be >= 0, got {self.foot_lift_height}')
+        if self.stride_gain < 0.0:
+            raise ValueError(f'stride_gain must be >= 0, got {self.stride_gain}')
         if self.observation_noise_std < 0.0:
             raise ValueError('observation_noise_std must be >= 0, '
                              f'got {self.observation_noise_std}')

@@ -17,6 +17,7 @@ import numpy as np
 from sdac_ros.envs.base import check_actions
 from sdac_ros.task.config import TaskConfig
 from sdac_ros.task.gait import central_phases, swing_profile
+from sdac_ros.task.trajectory import StrideGenerator
 from sdac_ros.task.observation import (HISTORY_STEPS, gravity_and_norm, observation_dim,
                                        observation_layout)
 from sim_bridge.state import RobotState
@@ -93,14 +94,20 @@ class LocomotionController:
             raise ValueError(f'gait_phase_offsets must have {self.n_legs} values, '
                              f'got {self.phase_offsets.shape}')
         #: (n_legs, n) trajectory-generator joint offsets for a full foot lift, or None (off)
-        self.tg_offsets = (foot_lift_offsets(spec, self.config.foot_lift_height)
-                           if self.config.use_trajectory_generator else None)
+        cfg = self.config
+        self.tg_offsets = (foot_lift_offsets(spec, cfg.foot_lift_height)
+                           if cfg.use_trajectory_generator and cfg.stride_gain == 0.0 else None)
+        #: command-driven stride + lift (StrideGenerator), or None (off)
+        self.stride = (StrideGenerator(spec, cfg.gait_frequency, cfg.foot_lift_height,
+                                       cfg.stride_gain)
+                       if cfg.use_trajectory_generator and cfg.stride_gain > 0.0 else None)
         n = self.n_joints
         self._a_f = np.zeros((self.num, n))                           # filtered action a_f
         # history: [err, q̇, q*] × [newest, older] × n; reshape(num, 6n) = observation order
         self._hist = np.zeros((self.num, 3, HISTORY_STEPS, n))
         self._last_q = np.zeros((self.num, n))                        # q of the last obs, rad
         self._last_qd = np.zeros((self.num, n))                       # q̇ of the last obs
+        self._last_cmd = np.zeros((self.num, 3))                      # command of the last obs
         self._buf = np.zeros((self.num, self.obs_dim))                # observation work array
         lo = self.layout
         self._s_cmd_v = lo['command_lin_vel'].start
@@ -121,6 +128,7 @@ class LocomotionController:
         self._hist[rows] = 0.0
         self._last_q[rows] = 0.0
         self._last_qd[rows] = 0.0
+        self._last_cmd[rows] = 0.0
 
     def _rows(self, idx, m: int, what: str):
         """Row selector for `idx` and a check that the batch has the matching size."""
@@ -151,9 +159,17 @@ class LocomotionController:
         t = np.atleast_1d(np.asarray(t, dtype=np.float64))
         return central_phases(t, self.phase_offsets, self.config.gait_frequency)
 
-    def reference_pose(self, t) -> np.ndarray:
-        """q_ref(t), (N, n) rad: the standing pose, plus the foot lift when the TG is on."""
+    def reference_pose(self, t, command=None) -> np.ndarray:
+        """q_ref(t), (N, n) rad: the standing pose, plus the foot lift when the TG is on.
+
+        With the command-driven stride on, q_ref also depends on the command (N, 3)
+        [v_x, v_y, ω_z] (None: zero command, i.e. stepping in place).
+        """
         t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        if self.stride is not None:
+            cmd = (np.zeros((t.shape[0], 3)) if command is None
+                   else np.asarray(command, dtype=np.float64).reshape(t.shape[0], 3))
+            return self.q_ref + self.stride.offsets(self.phases(t), cmd)
         if self.tg_offsets is None:
             return np.broadcast_to(self.q_ref, (t.shape[0], self.n_joints))
         # q_ref + Σ_i s_i(φ_i)·δq_i, s_i = max(−sin φ_i, 0) during the planned swing
@@ -197,6 +213,7 @@ class LocomotionController:
         buf[:, self._s_hist] = self._hist[rows].reshape(m, -1)             # 6n
         self._last_q[rows] = state.joint_pos
         self._last_qd[rows] = state.joint_vel
+        self._last_cmd[rows] = command
         return buf.astype(np.float32)
 
     # ------------------------------------------------------------------ action
@@ -205,7 +222,8 @@ class LocomotionController:
 
         a_f ← (1 − β)·a_f + β·a, q* = clip(q_ref(t) + a_f·(upper − lower), lower, upper).
         actions: (m, n) in [−1, 1] (validated and clipped unless validate=False);
-        t: (m,) s since the episode start (only used by the trajectory generator).
+        t: (m,) s since the episode start (only used by the trajectory generator, whose
+        command-driven stride uses the command given to the preceding `observation` call).
         """
         if idx is None:
             m = self.num
@@ -224,10 +242,10 @@ class LocomotionController:
         else:
             a_f = (1.0 - beta) * self._a_f[rows] + beta * actions
             self._a_f[rows] = a_f
-        if self.tg_offsets is None:
+        if self.tg_offsets is None and self.stride is None:
             q_ref = self.q_ref
-        else:
-            q_ref = self.reference_pose(self._times(t, m))
+        else:   # the stride follows the command of the preceding observation call
+            q_ref = self.reference_pose(self._times(t, m), self._last_cmd[rows])
         # q* = clip(q_ref + a_f·(upper − lower), lower, upper)
         target = a_f * self.q_span
         target += q_ref
