@@ -17,7 +17,7 @@ import numpy as np
 from sdac_ros.envs.base import check_actions
 from sdac_ros.task.config import TaskConfig
 from sdac_ros.task.gait import central_phases, swing_profile
-from sdac_ros.task.trajectory import StrideGenerator
+from sdac_ros.task.trajectory import StrideGenerator, posed_model
 from sdac_ros.task.observation import (HISTORY_STEPS, gravity_and_norm, observation_dim,
                                        observation_layout)
 from sim_bridge.state import RobotState
@@ -36,20 +36,9 @@ def foot_lift_offsets(spec, height: float, iterations: int = 50) -> np.ndarray:
     """
     import mujoco  # only needed when the trajectory generator is on
 
-    mj = mujoco.MjModel.from_xml_path(str(spec.model_path))
-    data = mujoco.MjData(mj)
-    free = [j for j in range(mj.njnt) if mj.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE][0]
-    a = mj.jnt_qposadr[free]
-    joint_ids = [mj.joint(name).id for name in spec.joint_names]
-    qadr, dofs = mj.jnt_qposadr[joint_ids], mj.jnt_dofadr[joint_ids]
+    mj, data, place, dofs = posed_model(spec)
     lower = np.asarray(spec.q_lower, dtype=np.float64)
     upper = np.asarray(spec.q_upper, dtype=np.float64)
-
-    def place(q: np.ndarray) -> None:
-        data.qpos[a:a + 7] = [0.0, 0.0, spec.init_height, 1.0, 0.0, 0.0, 0.0]
-        data.qpos[qadr] = q
-        mujoco.mj_kinematics(mj, data)
-        mujoco.mj_comPos(mj, data)
 
     q_ref = np.asarray(spec.default_q, dtype=np.float64)
     offsets = np.zeros((spec.n_legs, spec.n_joints))

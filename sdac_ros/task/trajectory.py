@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-__all__ = ['StrideGenerator']
+__all__ = ['StrideGenerator', 'posed_model']
 
 
 class StrideGenerator:
@@ -81,8 +81,9 @@ class StrideGenerator:
         return q.sum(axis=1)                                            # legs act on own joints
 
 
-def _model(spec):
-    """MuJoCo model + data and a function placing the robot level at init_height with q."""
+def posed_model(spec):
+    """(model, data, place, dofs) of the robot's MJCF: place(q) puts the base level at
+    init_height with actuated joints q and runs the kinematics; dofs: their velocity indices."""
     import mujoco
 
     mj = mujoco.MjModel.from_xml_path(str(spec.model_path))
@@ -103,7 +104,7 @@ def _model(spec):
 
 def _standing_feet(spec) -> np.ndarray:
     """Foot-site positions at the standing pose (base at x = y = 0, level), (n_legs, 3) m."""
-    mj, data, place, _ = _model(spec)
+    mj, data, place, _ = posed_model(spec)
     place(np.asarray(spec.default_q, dtype=np.float64))
     return np.array([data.site_xpos[mj.site(s).id].copy() for s in spec.foot_sites])
 
@@ -118,7 +119,7 @@ def _ik_table(spec, dxs: np.ndarray, dzs: np.ndarray, iterations: int = 60) -> n
     """
     import mujoco
 
-    mj, data, place, dofs = _model(spec)
+    mj, data, place, dofs = posed_model(spec)
     lower = np.asarray(spec.q_lower, dtype=np.float64)
     upper = np.asarray(spec.q_upper, dtype=np.float64)
     q_ref = np.asarray(spec.default_q, dtype=np.float64)
