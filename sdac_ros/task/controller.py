@@ -17,7 +17,7 @@ import numpy as np
 from sdac_ros.envs.base import check_actions
 from sdac_ros.task.config import TaskConfig
 from sdac_ros.task.gait import central_phases, swing_profile
-from sdac_ros.task.trajectory import StrideGenerator, posed_model
+from sdac_ros.task.trajectory import StrideGenerator, foot_ik, posed_model
 from sdac_ros.task.observation import (HISTORY_STEPS, gravity_and_norm, observation_dim,
                                        observation_layout)
 from sim_bridge.state import RobotState
@@ -34,28 +34,19 @@ def foot_lift_offsets(spec, height: float, iterations: int = 50) -> np.ndarray:
     joints. Joints that do not move foot i have zero columns and stay put, so the offset lives
     on leg i only (for a 3-joint leg: thigh and knee). Uses MuJoCo on the robot's MJCF.
     """
-    import mujoco  # only needed when the trajectory generator is on
-
-    mj, data, place, dofs = posed_model(spec)
+    model = posed_model(spec)
+    mj, data, place, _ = model
     lower = np.asarray(spec.q_lower, dtype=np.float64)
     upper = np.asarray(spec.q_upper, dtype=np.float64)
 
     q_ref = np.asarray(spec.default_q, dtype=np.float64)
     offsets = np.zeros((spec.n_legs, spec.n_joints))
-    jacp = np.zeros((3, mj.nv))
     for i, site in enumerate(spec.foot_sites):
         sid = mj.site(site).id
         place(q_ref)
         goal = data.site_xpos[sid] + np.array([0.0, 0.0, height])   # lifted foot, world, m
-        q = q_ref.copy()
-        for _ in range(iterations):
-            place(q)
-            err = goal - data.site_xpos[sid]
-            if np.linalg.norm(err) < 1e-6:
-                break
-            mujoco.mj_jacSite(mj, data, jacp, None, sid)
-            # Gauss-Newton step δq = pinv(J)·e, kept inside the joint limits
-            q = np.clip(q + np.linalg.pinv(jacp[:, dofs]) @ err, lower, upper)
+        # Gauss-Newton δq = pinv(J)·e, kept inside the joint limits
+        q = foot_ik(model, sid, goal, q_ref, lower, upper, iterations, tol=1e-6)
         offsets[i] = q - q_ref
     # round-off of joints that do not move the foot → exactly 0
     offsets[np.abs(offsets) < 1e-9] = 0.0

@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-__all__ = ['StrideGenerator', 'posed_model']
+__all__ = ['StrideGenerator', 'posed_model', 'foot_ik']
 
 
 class StrideGenerator:
@@ -102,6 +102,36 @@ def posed_model(spec):
     return mj, data, place, dofs
 
 
+def foot_ik(model, sid: int, goal: np.ndarray, q0: np.ndarray, lower: np.ndarray,
+            upper: np.ndarray, iterations: int, tol: float,
+            damping: float | None = None) -> np.ndarray:
+    """Joints q (n,) that put foot site `sid` at `goal` (world, m), from q0, inside the limits.
+
+    Gauss-Newton on the site position, J the (3, n) world-frame Jacobian w.r.t. the actuated
+    joints: δq = pinv(J)·e (damping None) or damped least squares δq = Jᵀ(JJᵀ + μI)⁻¹·e
+    (damping μ), clipped to [lower, upper], until ‖e‖ < tol or `iterations` steps.
+    model: posed_model(spec).
+    """
+    import mujoco
+
+    mj, data, place, dofs = model
+    jacp = np.zeros((3, mj.nv))
+    q = np.array(q0, dtype=np.float64)
+    for _ in range(iterations):
+        place(q)
+        err = goal - data.site_xpos[sid]
+        if np.linalg.norm(err) < tol:
+            break
+        mujoco.mj_jacSite(mj, data, jacp, None, sid)
+        J = jacp[:, dofs]
+        if damping is None:
+            step = np.linalg.pinv(J) @ err
+        else:
+            step = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(3), err)
+        q = np.clip(q + step, lower, upper)
+    return q
+
+
 def _standing_feet(spec) -> np.ndarray:
     """Foot-site positions at the standing pose (base at x = y = 0, level), (n_legs, 3) m."""
     mj, data, place, _ = posed_model(spec)
@@ -117,16 +147,13 @@ def _ik_table(spec, dxs: np.ndarray, dzs: np.ndarray, iterations: int = 60) -> n
     offset lives on its own leg), kept inside the joint limits, warm-started along the grid.
     Unreachable points end at the nearest reachable pose.
     """
-    import mujoco
-
-    mj, data, place, dofs = posed_model(spec)
+    model = posed_model(spec)
+    mj, data, place, _ = model
     lower = np.asarray(spec.q_lower, dtype=np.float64)
     upper = np.asarray(spec.q_upper, dtype=np.float64)
     q_ref = np.asarray(spec.default_q, dtype=np.float64)
     n_legs, n = int(spec.n_legs), int(spec.n_joints)
     table = np.zeros((n_legs, len(dxs), len(dzs), n))
-    jacp = np.zeros((3, mj.nv))
-    mu = 1e-6
     order = np.argsort(np.abs(dxs), kind='stable')                     # outwards from Δx = 0
     for i, site in enumerate(spec.foot_sites):
         sid = mj.site(site).id
@@ -137,18 +164,10 @@ def _ik_table(spec, dxs: np.ndarray, dzs: np.ndarray, iterations: int = 60) -> n
             for ix in order:
                 dx = dxs[ix]
                 neighbour = ix + (1 if dx < 0 else -1)
-                q = warm.get(neighbour, q_ref).copy() if dx != 0 else q_ref.copy()
+                q0 = warm.get(neighbour, q_ref) if dx != 0 else q_ref
                 goal = stand + np.array([dx, 0.0, dz])
-                for _ in range(iterations):
-                    place(q)
-                    err = goal - data.site_xpos[sid]
-                    if np.linalg.norm(err) < 1e-7:
-                        break
-                    mujoco.mj_jacSite(mj, data, jacp, None, sid)
-                    J = jacp[:, dofs]
-                    # damped least squares: δq = Jᵀ (J Jᵀ + μ I)⁻¹ e
-                    q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + mu * np.eye(3), err),
-                                lower, upper)
+                q = foot_ik(model, sid, goal, q0, lower, upper, iterations, tol=1e-7,
+                            damping=1e-6)
                 warm[ix] = q
                 table[i, ix, iz] = q - q_ref
     table[np.abs(table) < 1e-9] = 0.0
