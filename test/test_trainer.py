@@ -68,3 +68,40 @@ def test_bad_training_config_is_named():
         TrainConfig.from_dict({'batchsize': 3})
     with pytest.raises(ValueError, match='preset'):
         TrainConfig(preset='slow')
+
+
+def test_warm_start_branches_a_run_with_new_settings(tmp_path):
+    source = Trainer(tiny(tmp_path / 'src', 2 * 4 * 50, resume=False))
+    run(source)
+    cfg = tiny(tmp_path / 'branch', 4 * 4 * 50, init_from=str(tmp_path / 'src'))
+    cfg.sdac['critic_minibatch'] = 50                       # a changed, non-architecture field
+    branch = Trainer(cfg)
+    assert branch.steps == source.steps and branch.updates == source.updates
+    assert branch.agent.cfg.critic_minibatch == 50
+    torch.testing.assert_close(actor_params(branch), actor_params(source))
+    run(branch)
+    assert branch.steps == 4 * 4 * 50
+    with open(tmp_path / 'branch' / 'progress.csv') as f:    # the source's curve continues
+        assert [int(r['steps']) for r in csv.DictReader(f)] == [200, 400, 600, 800]
+    # the architecture must match; the run's own checkpoint is not a source
+    bad = tiny(tmp_path / 'wide', 400, init_from=str(tmp_path / 'src'))
+    bad.sdac['actor_hidden'] = (32, 32)
+    with pytest.raises(ValueError, match='actor_hidden'):
+        Trainer(bad)
+    with pytest.raises(FileNotFoundError, match='init_from'):
+        Trainer(tiny(tmp_path / 'none', 400, init_from=str(tmp_path / 'missing')))
+
+
+def test_resume_drops_log_rows_written_after_the_checkpoint(tmp_path):
+    first = Trainer(tiny(tmp_path / 'r', 2 * 4 * 50, resume=False))
+    run(first)
+    log = tmp_path / 'r' / 'progress.csv'
+    with open(log) as f:
+        rows = list(csv.DictReader(f))
+    with open(log, 'a', newline='') as f:                  # a row from a run killed later
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writerow({**rows[-1], 'steps': '600'})
+    resumed = Trainer(tiny(tmp_path / 'r', 3 * 4 * 50))
+    run(resumed)
+    with open(log) as f:
+        assert [int(r['steps']) for r in csv.DictReader(f)] == [200, 400, 600]

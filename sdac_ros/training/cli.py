@@ -39,6 +39,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--num-envs', dest='num_envs', type=int)
     p.add_argument('--device'), p.add_argument('--eval-every', dest='eval_every', type=int)
     p.add_argument('--no-resume', dest='resume', action='store_false', default=None)
+    p.add_argument('--init-from', dest='init_from', metavar='CHECKPOINT',
+                   help='warm start a new run_dir from another run\'s checkpoint (or run '
+                        'folder) with this run\'s settings')
     p.add_argument('--task', dest='task_set', action='append', default=[], metavar='KEY=VALUE',
                    help='override a TaskConfig field (YAML value), e.g. '
                         'use_trajectory_generator=true; repeatable')

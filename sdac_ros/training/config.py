@@ -44,7 +44,13 @@ class TrainConfig:
     """Write the checkpoint every this many episode rounds (checkpoints are taken at
     episode boundaries, where the fleet's state is fully given by the seed)."""
     resume: bool = True
-    """Resume from run_dir/checkpoint.safetensors when it exists."""
+    """Resume from run_dir/checkpoint.safetensors when it exists (with the settings stored
+    in it: changed `sdac` fields are reported and ignored; use `init_from` to change them)."""
+    init_from: str | None = None
+    """Warm start (branch a run): when run_dir has no checkpoint yet, start from this
+    checkpoint of another run (networks, optimisers, normaliser, replay, RNG, step counters,
+    evaluation history and its CSV logs) with *this* run's SDAC settings, e.g. a cheaper
+    critic schedule. The network architecture must match. None: start from scratch."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False

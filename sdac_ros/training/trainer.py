@@ -46,10 +46,18 @@ def build_sdac_config(cfg: TrainConfig, num_costs_limits=None):
     return SDACConfig.from_dict(values)
 
 
+def _row_steps(row: dict[str, Any]) -> float:
+    try:
+        return float(row.get('steps', 0) or 0)
+    except ValueError:
+        return 0.0
+
+
 class CsvLog:
     """CSV log; a row with new fields rewrites the (small) file with the wider header."""
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, max_steps: int | None = None):
+        """max_steps: drop rows logged after this step (a resumed run rewrites them)."""
         self.path = path
         self._rows: list[dict[str, Any]] = []
         self._fields: list[str] = []
@@ -58,6 +66,19 @@ class CsvLog:
                 reader = csv.DictReader(f)
                 self._fields = list(reader.fieldnames or [])
                 self._rows = list(reader)
+            if max_steps is not None:
+                keep = [r for r in self._rows if _row_steps(r) <= max_steps]
+                if len(keep) < len(self._rows):
+                    self._rows = keep
+                    self._rewrite()
+
+    def _rewrite(self) -> None:
+        tmp = self.path.with_suffix('.tmp')
+        with open(tmp, 'w', newline='') as f:
+            w = csv.DictWriter(f, fieldnames=self._fields, extrasaction='ignore')
+            w.writeheader()
+            w.writerows(self._rows)
+        tmp.replace(self.path)
 
     def write(self, row: dict[str, Any]) -> None:
         flat = {k: v for k, v in row.items() if isinstance(v, (int, float, str, bool))}
@@ -65,12 +86,7 @@ class CsvLog:
         new = [k for k in flat if k not in self._fields]
         if new or not self.path.is_file():
             self._fields += new
-            tmp = self.path.with_suffix('.tmp')
-            with open(tmp, 'w', newline='') as f:
-                w = csv.DictWriter(f, fieldnames=self._fields, extrasaction='ignore')
-                w.writeheader()
-                w.writerows(self._rows)
-            tmp.replace(self.path)
+            self._rewrite()
         else:
             with open(self.path, 'a', newline='') as f:
                 csv.DictWriter(f, fieldnames=self._fields, extrasaction='ignore').writerow(flat)
@@ -126,11 +142,15 @@ class Trainer:
                 raise checkpoint.CheckpointError(f'{ckpt}: no trainer state in the checkpoint')
             self._restore_trainer_state(meta['trainer'])
             log.info('resumed from %s at %d steps', ckpt, self.steps)
+            self._warn_ignored_settings(self.agent.cfg)
+        elif cfg.init_from:
+            self._init_from(Path(cfg.init_from), obs_dim, act_dim, num_costs, streams)
         else:
             self.agent = SDAC(obs_dim, act_dim, num_costs, self.sdac_cfg, num_streams=streams,
                               device=cfg.device)
-        self.logger = CsvLog(self.run_dir / 'progress.csv')
-        self.eval_log = CsvLog(self.run_dir / 'eval.csv')
+        # rows after the checkpoint's step were logged by a run that was then killed
+        self.logger = CsvLog(self.run_dir / 'progress.csv', max_steps=self.steps)
+        self.eval_log = CsvLog(self.run_dir / 'eval.csv', max_steps=self.steps)
         self._tb = None
         if cfg.tensorboard:
             try:
@@ -140,6 +160,40 @@ class Trainer:
                 log.warning('TensorBoard disabled: %s', exc)
 
     # ------------------------------------------------------------------ state
+    def _warn_ignored_settings(self, stored) -> None:
+        mine, theirs = self.sdac_cfg.to_dict(), stored.to_dict()
+        diff = {k: (theirs.get(k), v) for k, v in mine.items()
+                if k != 'device' and theirs.get(k) != v}
+        if diff:
+            log.warning('resuming with the checkpoint\'s SDAC settings; ignored: %s '
+                        '(start a new run_dir with init_from to change them)',
+                        ', '.join(f'{k}={b!r} (checkpoint {a!r})' for k, (a, b) in diff.items()))
+
+    def _init_from(self, src: Path, obs_dim: int, act_dim: int, num_costs: int,
+                   streams: int) -> None:
+        """Warm start from another run's checkpoint with this run's SDAC settings."""
+        import shutil
+
+        from sdac_ros.agent import SDAC
+
+        if src.is_dir():
+            src = src / CHECKPOINT
+        if not src.is_file():
+            raise FileNotFoundError(f'init_from: no checkpoint at {src}')
+        if src.resolve() == (self.run_dir / CHECKPOINT).resolve():
+            raise ValueError('init_from must name another run\'s checkpoint, not run_dir\'s own')
+        self.agent = SDAC(obs_dim, act_dim, num_costs, self.sdac_cfg, num_streams=streams,
+                          device=self.cfg.device)
+        self.agent.restore(str(src))          # checks dims and architecture
+        _, meta = checkpoint.load_file(src)
+        if 'trainer' not in meta:
+            raise checkpoint.CheckpointError(f'{src}: no trainer state in the checkpoint')
+        self._restore_trainer_state(meta['trainer'])
+        for name in ('progress.csv', 'eval.csv'):   # one continuous learning curve
+            if (src.parent / name).is_file() and not (self.run_dir / name).is_file():
+                shutil.copyfile(src.parent / name, self.run_dir / name)
+        log.info('warm start from %s at %d steps with this run\'s settings', src, self.steps)
+
     def _trainer_state(self) -> str:
         return json.dumps({'steps': self.steps, 'updates': self.updates, 'rounds': self.rounds,
                            'steps_since_update': self.steps_since_update,
