@@ -66,3 +66,28 @@ def test_video_renders_a_gif(run_dir, tmp_path):
     from PIL import Image
     with Image.open(out) as im:
         assert im.n_frames > 10 and im.size == (64, 48)
+
+
+def test_per_episode_rows_add_up_to_the_table(capsys):
+    import numpy as np
+
+    from sdac_ros.training.evaluate import evaluate, format_episodes
+
+    res = evaluate(lambda o: np.zeros((o.shape[0], 12)), robot='mini_cheetah', episodes=3,
+                   steps=30, seed=7)
+    rows = res.per_episode
+    assert len(rows) == 3 and all(-1.0 <= r['cmd_vx'] <= 2.0 for r in rows)
+    assert all(-0.5 <= r['cmd_wz'] <= 0.5 for r in rows)
+    # no falls standing still: every episode has all 30 steps, so the pooled RMS is the
+    # root of the mean of the per-episode mean squares
+    assert res.fall_rate == 0
+    pooled = np.sqrt(np.mean([r['rms_vx'] ** 2 for r in rows]))
+    assert abs(pooled - res.rms_vx) < 1e-9
+    # standing still: the error is about the command itself
+    for r in rows:
+        assert abs(r['mean_vx']) < 0.2 and abs(r['rms_vx'] - abs(r['cmd_vx'])) < 0.2
+    table = format_episodes(res)
+    assert table.count('\n') == 1 + 3 and '| cmd v_x |' in table
+    assert eval_main(['--robot', 'mini_cheetah', '--episodes', '2', '--steps', '10',
+                      '--per-episode']) == 0
+    assert '| cmd v_x | mean v_x |' in capsys.readouterr().out

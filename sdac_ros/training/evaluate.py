@@ -32,6 +32,9 @@ class EvalResult:
     cost_limits: list[float]     # per-step limits (d_k·(1 − γ))
     cost_names: list[str]
     fall_rate: float             # fraction of episodes that ended fallen
+    per_episode: list[dict] | None = None
+    """One row per episode: its command (cmd_vx, cmd_wz), the achieved mean v_x and ω_z
+    and the RMS errors before a fall, and whether it fell (what `--per-episode` prints)."""
 
     @property
     def limits_met(self) -> bool:
@@ -59,6 +62,9 @@ def evaluate(act: Callable[[np.ndarray], np.ndarray], robot: str = 'mini_cheetah
         cost_sum = np.zeros((episodes, env.num_costs))
         err_vx, err_wz, n_err = 0.0, 0.0, 0
         fallen = np.zeros(episodes, dtype=bool)
+        cmd0 = env.commands.copy()
+        ep = np.zeros((4, episodes))                      # Σ v_x, Σ ω_z, Σ e_vx², Σ e_wz²
+        ep_n = np.zeros(episodes)
         for _ in range(steps):
             cmd = env.commands.copy()                      # (N, 3) vx, vy, wz of this episode
             res = env.step(act(obs))
@@ -69,15 +75,25 @@ def evaluate(act: Callable[[np.ndarray], np.ndarray], robot: str = 'mini_cheetah
             err_vx += float(np.sum((state.base_lin_vel[alive, 0] - cmd[alive, 0]) ** 2))
             err_wz += float(np.sum((state.base_ang_vel[alive, 2] - cmd[alive, 2]) ** 2))
             n_err += int(alive.sum())
+            vx, wz = state.base_lin_vel[:, 0], state.base_ang_vel[:, 2]
+            ep += alive * np.stack([vx, wz, (vx - cmd[:, 0]) ** 2, (wz - cmd[:, 2]) ** 2])
+            ep_n += alive
             fallen |= res.info['fallen']
             obs = res.obs
         n_err = max(n_err, 1)
+        k = np.maximum(ep_n, 1)
+        rows = [{'cmd_vx': float(cmd0[i, 0]), 'cmd_wz': float(cmd0[i, 2]),
+                 'mean_vx': float(ep[0, i] / k[i]), 'mean_wz': float(ep[1, i] / k[i]),
+                 'rms_vx': float(np.sqrt(ep[2, i] / k[i])),
+                 'rms_wz': float(np.sqrt(ep[3, i] / k[i])), 'fell': bool(fallen[i])}
+                for i in range(episodes)]
         return EvalResult(
             episodes=episodes, steps=steps, mean_return=float(ret.mean()),
             rms_vx=float(np.sqrt(err_vx / n_err)), rms_wz=float(np.sqrt(err_wz / n_err)),
             cost_rates=[float(x) for x in cost_sum.mean(axis=0) / steps],
             cost_limits=[float(x) for x in env.cost_limits],
-            cost_names=list(env.cost_names), fall_rate=float(fallen.mean()))
+            cost_names=list(env.cost_names), fall_rate=float(fallen.mean()),
+            per_episode=rows)
     finally:
         env.close()
 
@@ -102,6 +118,17 @@ def format_table(res: EvalResult, title: str = '') -> str:
     return '\n'.join(lines)
 
 
+def format_episodes(res: EvalResult) -> str:
+    """Per-episode table, sorted by commanded v_x: where the tracking error comes from."""
+    lines = ['| cmd v_x | mean v_x | RMS v_x | cmd ω_z | mean ω_z | RMS ω_z | fell |',
+             '|---|---|---|---|---|---|---|']
+    for r in sorted(res.per_episode or [], key=lambda r: r['cmd_vx']):
+        lines.append(f"| {r['cmd_vx']:+.2f} | {r['mean_vx']:+.2f} | {r['rms_vx']:.3f} | "
+                     f"{r['cmd_wz']:+.2f} | {r['mean_wz']:+.2f} | {r['rms_wz']:.3f} | "
+                     f"{'yes' if r['fell'] else 'no'} |")
+    return '\n'.join(lines)
+
+
 @cli_errors('sdac-eval')
 def main(argv: list[str] | None = None) -> int:
     from sdac_ros.agent import Policy
@@ -115,6 +142,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--steps', type=int, default=500)
     p.add_argument('--seed', type=int, default=12345)
     p.add_argument('--json', default=None, help='also write the result as JSON here')
+    p.add_argument('--per-episode', action='store_true',
+                   help='also print one row per episode (command, achieved velocity, error)')
     args = p.parse_args(argv)
     from sim_bridge.robot import load_robot
     spec = load_robot(args.robot)
@@ -128,6 +157,9 @@ def main(argv: list[str] | None = None) -> int:
                    episodes=args.episodes, steps=args.steps, seed=args.seed,
                    task_overrides=task_overrides)
     print(format_table(res, f'{spec.name}: {path}'))
+    if args.per_episode:
+        print()
+        print(format_episodes(res))
     if args.json:
         import json
         Path(args.json).write_text(json.dumps(res.to_dict(), indent=2))
