@@ -3,7 +3,17 @@
 robot: mini_cheetah        # config/robots/<robot>.yaml
 preset: fast               # SDAC hyperparameters: fast (this 2-core machine) | paper
 sdac:                      # per-field overrides of the preset (see config/sdac.yaml)
-  critic_epochs: 20        # 4x the fast preset: cost critics lag the policy less (docs/sessions)
+  # Update schedule (session 3, docs/sessions/2026-12-14-session3.md): an update every
+  # 1,000 env steps (the paper's rate) on the latest 1,000 + 3,000 replayed samples, critics
+  # trained with 5 epochs of 1,000-sample minibatches (20 Adam steps, a quarter of the
+  # arithmetic of 20 full-batch epochs), trust region eps = 0.002. Per hour this machine
+  # makes ~4x as many policy steps as the session-2 default (20 full-batch epochs every
+  # 2,000 steps), and from scratch it reached RMS v_x 0.72 in 28 min instead of 0.81 in 55.
+  critic_epochs: 5
+  critic_minibatch: 1000
+  update_every: 1000
+  latest_steps: 1000
+  trust_region_eps: 0.002
 task:                      # per-field overrides of TaskConfig (sdac_ros/task)
   use_trajectory_generator: true   # reference foot lift in phase with the gait clock
   foot_lift_height: 0.05           # m; off (false) reproduces the paper exactly

@@ -78,9 +78,17 @@ def test_warm_start_branches_a_run_with_new_settings(tmp_path):
     branch = Trainer(cfg)
     assert branch.steps == source.steps and branch.updates == source.updates
     assert branch.agent.cfg.critic_minibatch == 50
+    assert branch.lineage == [{'from': str(tmp_path / 'src' / 'checkpoint.safetensors'),
+                               'steps': 400, 'preset': 'fast',
+                               'sdac': {**TINY_SDAC, 'actor_hidden': [16, 16],
+                                        'critic_hidden': [16, 16]}}]
     torch.testing.assert_close(actor_params(branch), actor_params(source))
     run(branch)
     assert branch.steps == 4 * 4 * 50
+    assert Trainer(tiny(tmp_path / 'branch', 4 * 4 * 50)).lineage == branch.lineage  # resumed
+    from sdac_ros.training.ship import ship
+    ship(tmp_path / 'branch', tmp_path / 'card', episodes=1)
+    assert 'warm start: the first 400 steps' in (tmp_path / 'card' / 'mini_cheetah.md').read_text()
     with open(tmp_path / 'branch' / 'progress.csv') as f:    # the source's curve continues
         assert [int(r['steps']) for r in csv.DictReader(f)] == [200, 400, 600, 800]
     # the architecture must match; the run's own checkpoint is not a source

@@ -32,6 +32,19 @@ def _machine() -> str:
     return f'{os.cpu_count()} cores, {cpu}'
 
 
+def _lineage_lines(trainer: dict) -> list[str]:
+    """Card lines for a run warm-started (init_from) from other runs' checkpoints."""
+    lines = []
+    for seg in trainer.get('lineage', []):
+        lines.append(f'- warm start: the first {seg["steps"]:,d} steps are `{seg["from"]}` '
+                     f'(preset `{seg.get("preset")}`, overrides '
+                     f'`{json.dumps(seg.get("sdac", {}))}`); the overrides above apply after')
+    init = trainer.get('train_config', {}).get('init_from')
+    if init and not lines:
+        lines.append(f'- warm start: from `{init}`; its settings apply before the branch point')
+    return lines
+
+
 def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
          best: bool = False) -> Path:
     """Export the run's current actor (or, with `best`, the run's best_policy.safetensors:
@@ -82,6 +95,7 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
             f'- training: {info["steps"]:,d} env steps, '
             f'{(info["wall_time_s"] or 0) / 3600:.2f} h wall time'
             + (' (best evaluation of the run)' if best else f', {info["updates"]} updates'),
+            *_lineage_lines(trainer),
             f'- machine: {info["machine"]}', f'- seed: {info["seed"]}',
             f'- shipped: {info["shipped"]}', '',
             f'## Evaluation (`sdac-eval --robot {name}`: {episodes} episodes × 500 steps, '

@@ -128,6 +128,7 @@ class Trainer:
         self.elapsed = 0.0          # training wall time, carried across resumes (s)
         self.history: list[dict] = []   # evaluation results
         self._actor_streams: dict[int, int] = {}
+        self.lineage: list[dict] = []   # warm starts this run descends from (init_from)
         self._topic_sums = np.zeros(1 + num_costs)   # reward and costs since the last update
         self._topic_count = 0
         self.cost_names = tuple(self.env.cost_names) if self.env is not None else COST_NAMES
@@ -189,6 +190,12 @@ class Trainer:
         if 'trainer' not in meta:
             raise checkpoint.CheckpointError(f'{src}: no trainer state in the checkpoint')
         self._restore_trainer_state(meta['trainer'])
+        source = json.loads(meta['trainer'])
+        # where each earlier segment of this run's history came from (policy cards show it)
+        self.lineage = list(source.get('lineage', [])) + [{
+            'from': str(src), 'steps': self.steps,
+            'sdac': source.get('train_config', {}).get('sdac', {}),
+            'preset': source.get('train_config', {}).get('preset')}]
         for name in ('progress.csv', 'eval.csv'):   # one continuous learning curve
             if (src.parent / name).is_file() and not (self.run_dir / name).is_file():
                 shutil.copyfile(src.parent / name, self.run_dir / name)
@@ -199,6 +206,7 @@ class Trainer:
                            'steps_since_update': self.steps_since_update,
                            'elapsed': self.elapsed, 'history': self.history,
                            'actor_streams': {str(k): v for k, v in self._actor_streams.items()},
+                           'lineage': self.lineage,
                            'train_config': self.cfg.to_dict()})
 
     def _restore_trainer_state(self, text: str) -> None:
@@ -207,6 +215,7 @@ class Trainer:
         self.rounds, self.steps_since_update = int(s['rounds']), int(s['steps_since_update'])
         self.elapsed, self.history = float(s['elapsed']), list(s['history'])
         self._actor_streams = {int(k): int(v) for k, v in s.get('actor_streams', {}).items()}
+        self.lineage = list(s.get('lineage', []))
 
     def save_checkpoint(self) -> Path:
         """Atomic: the previous checkpoint stays loadable until the new one is complete."""
