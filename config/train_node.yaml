@@ -5,7 +5,9 @@
     # --- the training run (TrainConfig) ---
     robot: mini_cheetah          # config/robots/<robot>.yaml (or a path to a robot YAML)
     preset: fast                 # SDAC hyperparameters: fast | paper
-    sdac: '{critic_epochs: 20}'  # SDACConfig overrides: '{batch_size: 2000}' or 'batch_size=2000'
+    # SDACConfig overrides ('{batch_size: 2000}' or 'batch_size=2000'); the schedule of
+    # config/train.yaml (update every 1000 steps, 5 x 1000-sample critic epochs, eps 0.002)
+    sdac: '{critic_epochs: 5, critic_minibatch: 1000, update_every: 1000, latest_steps: 1000, trust_region_eps: 0.002}'
     task: '{use_trajectory_generator: true, foot_lift_height: 0.05}'  # TaskConfig overrides
                                  # (reference foot lift on for Mini-Cheetah; '{}' = paper)
     num_envs: 16                 # local: robots in the in-process fleet
@@ -18,6 +20,7 @@
     eval_episodes: 20
     checkpoint_every: 1          # local: episode rounds; topic: updates between checkpoints
     resume: true                 # continue from run_dir/checkpoint.safetensors if present
+    init_from: ''                # warm start from another run's checkpoint ('' = scratch)
     collector: local             # local (in-process fleet) | topic (/sdac/transitions)
     tensorboard: false           # also TensorBoard scalars in run_dir/tb
     # --- the node ---

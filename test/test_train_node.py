@@ -58,8 +58,9 @@ def test_parameters_cover_train_config_and_yaml_files():
         assert f.name in defaults, f'TrainConfig.{f.name} has no train_node parameter'
         if f.name in ('sdac', 'task'):
             assert yaml.safe_load(defaults[f.name]) == getattr(base, f.name)
-        elif f.name != 'run_dir':
+        elif f.name not in ('run_dir', 'init_from'):
             assert defaults[f.name] == getattr(base, f.name), f.name
+    assert defaults['init_from'] == '' and base.init_from is None      # '' = None
     for name, declared in (('train_node', defaults),
                            ('record_node', {k: v[0] for k, v in
                                             record_node.PARAMETERS.items()})):
@@ -85,6 +86,8 @@ def test_train_config_from_params():
     assert train_config_from_params({'robot': '/a/b/my_bot.yaml'}).run_dir == \
         str(Path('runs') / 'my_bot')
     assert train_config_from_params({'run_dir': '/tmp/x'}).run_dir == '/tmp/x'
+    assert train_config_from_params({'init_from': ''}).init_from is None
+    assert train_config_from_params({'init_from': 'runs/a'}).init_from == 'runs/a'
     assert parse_mapping('sdac', '') == {} and parse_mapping('sdac', '{}') == {}
     with pytest.raises(ValueError, match='parameter sdac must be a mapping'):
         parse_mapping('sdac', '[1, 2]')

@@ -59,6 +59,8 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
     'checkpoint_every': ('local: episode rounds between checkpoints; topic: updates between '
                          'checkpoints', (1, 1000000)),
     'resume': ('continue from run_dir/checkpoint.safetensors when it exists', None),
+    'init_from': ("warm start a new run_dir from another run's checkpoint (or run folder) "
+                  "with this run's SDAC settings; '' = from scratch", None),
     'collector': ('local: in-process fleet; topic: transitions from /sdac/transitions',
                   ('local', 'topic')),
     'tensorboard': ('also write TensorBoard scalars to run_dir/tb (if torch.utils.tensorboard '
@@ -97,6 +99,7 @@ def parameter_defaults() -> dict[str, Any]:
         value = getattr(base, name)
         out[name] = _dump_mapping(value) if name in _STRING_MAPPINGS else value
     out['run_dir'] = ''
+    out['init_from'] = ''                       # ROS parameters have no None
     out.update({name: default for name, (default, _, _) in NODE_PARAMETERS.items()})
     return out
 
@@ -152,6 +155,8 @@ def train_config_from_params(values: Mapping[str, Any]):
         if name in _STRING_MAPPINGS:
             value = parse_mapping(name, value) if isinstance(value, str) else dict(value)
         kwargs[name] = value
+    if 'init_from' in kwargs:
+        kwargs['init_from'] = str(kwargs['init_from']) or None
     if not kwargs.get('run_dir'):
         # runs/<robot name>: the file stem when the robot is given as a YAML path
         robot = str(kwargs.get('robot', TrainConfig().robot))
