@@ -181,8 +181,6 @@ class Trainer:
             src = src / CHECKPOINT
         if not src.is_file():
             raise FileNotFoundError(f'init_from: no checkpoint at {src}')
-        if src.resolve() == (self.run_dir / CHECKPOINT).resolve():
-            raise ValueError('init_from must name another run\'s checkpoint, not run_dir\'s own')
         self.agent = SDAC(obs_dim, act_dim, num_costs, self.sdac_cfg, num_streams=streams,
                           device=self.cfg.device)
         self.agent.restore(str(src))          # checks dims and architecture
