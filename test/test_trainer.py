@@ -113,3 +113,39 @@ def test_resume_drops_log_rows_written_after_the_checkpoint(tmp_path):
     run(resumed)
     with open(log) as f:
         assert [int(r['steps']) for r in csv.DictReader(f)] == [200, 400, 600]
+
+
+def test_best_policy_must_also_pass_a_held_out_seed(tmp_path, monkeypatch):
+    """A lucky evaluation on the fixed seed is not saved as best unless the held-out
+    seed also keeps every limit without a fall; the score is the mean RMS of both."""
+    from sdac_ros.training import evaluate as ev
+    from sdac_ros.training import trainer as tr
+
+    def fake(rms, fall):
+        return ev.EvalResult(episodes=2, steps=50, mean_return=-1.0, rms_vx=rms, rms_wz=0.1,
+                             cost_rates=[0.0, 0.0, 0.1], cost_limits=[0.025, 0.025, 0.4],
+                             cost_names=['tilt', 'com_height', 'contact_timing'],
+                             fall_rate=fall)
+
+    plan = iter([                      # (seed, rms, fall rate) per call, in order
+        (tr.EVAL_SEED, 0.5, 0.0), (tr.CONFIRM_SEED, 0.6, 0.0),   # saved, score 0.55
+        (tr.EVAL_SEED, 0.3, 0.0), (tr.CONFIRM_SEED, 0.4, 0.1),   # held-out falls: not saved
+        (tr.EVAL_SEED, 0.5, 0.0), (tr.CONFIRM_SEED, 0.7, 0.0),   # score 0.6 > 0.55: not saved
+        (tr.EVAL_SEED, 0.45, 0.0), (tr.CONFIRM_SEED, 0.5, 0.0),  # score 0.475: saved
+    ])
+
+    def evaluate(act, robot, episodes, seed, task_overrides, num_threads):
+        want, rms, fall = next(plan)
+        assert seed == want
+        return fake(rms, fall)
+
+    monkeypatch.setattr(ev, 'evaluate', evaluate)
+    trainer = Trainer(tiny(tmp_path / 'b', 0, resume=False))
+    saved = [bool(trainer.run_evaluation().get('saved_best')) for _ in range(4)]
+    assert saved == [True, False, False, True]
+    assert trainer.best_rms_vx() == pytest.approx(0.475)
+    assert (tmp_path / 'b' / 'best_policy.safetensors').is_file()
+    with open(tmp_path / 'b' / 'eval.csv') as f:
+        rows = list(csv.DictReader(f))
+    assert [r['confirm_rms_vx'] for r in rows] == ['0.6', '0.4', '0.7', '0.5']
+    trainer.close()

@@ -29,6 +29,8 @@ __all__ = ['Trainer', 'build_sdac_config']
 log = logging.getLogger('sdac_ros.training')
 
 CHECKPOINT = 'checkpoint.safetensors'
+EVAL_SEED = 12345       # the periodic evaluation (the seed `sdac-eval` uses by default)
+CONFIRM_SEED = 12346    # held-out episodes a best-policy candidate must also pass
 
 
 def build_sdac_config(cfg: TrainConfig, num_costs_limits=None):
@@ -311,26 +313,39 @@ class Trainer:
         return self.elapsed / self.steps * max(self.cfg.total_steps - self.steps, 0)
 
     def best_rms_vx(self) -> float:
-        """Lowest v_x tracking error among earlier saved best policies (inf if none)."""
-        saved = [h['rms_vx'] for h in self.history if h.get('saved_best')]
+        """Score (v_x tracking error, m/s) of the saved best policy (inf if none)."""
+        saved = [h.get('best_score', h['rms_vx']) for h in self.history if h.get('saved_best')]
         return min(saved, default=float('inf'))
 
-    def run_evaluation(self) -> dict[str, Any]:
-        from sdac_ros.training.evaluate import evaluate
+    def _evaluate(self, seed: int):
+        from sdac_ros.training import evaluate as ev   # module attribute: tests replace it
+        return ev.evaluate(lambda o: self.agent.act(o, deterministic=True)[0],
+                           robot=self.cfg.robot, episodes=self.cfg.eval_episodes, seed=seed,
+                           task_overrides=self.cfg.task, num_threads=self.cfg.num_threads)
 
+    def run_evaluation(self) -> dict[str, Any]:
         t0 = time.perf_counter()
-        res = evaluate(lambda o: self.agent.act(o, deterministic=True)[0], robot=self.cfg.robot,
-                       episodes=self.cfg.eval_episodes, seed=12345, task_overrides=self.cfg.task,
-                       num_threads=self.cfg.num_threads)
+        res = self._evaluate(EVAL_SEED)
         d = res.to_dict()
-        d.update(steps=self.steps, time=round(self.elapsed, 1), eval_seconds=time.perf_counter() - t0)
+        d.pop('per_episode', None)                 # keeps the checkpoint's history small
+        d.update(steps=self.steps, time=round(self.elapsed, 1))
         self.history.append(d)
-        if res.limits_met and res.fall_rate == 0.0 and res.rms_vx < self.best_rms_vx():
-            # the best policy so far that keeps every limit: what `sdac-ship` would ship
-            from sdac_ros.agent import Policy
-            Policy.from_tensors(self.agent.export_policy(), info=self.policy_metadata()).save(
-                self.run_dir / 'best_policy.safetensors')
-            d['saved_best'] = True
+        ok = res.limits_met and res.fall_rate == 0.0
+        if ok and res.rms_vx < self.best_rms_vx():
+            # A candidate for best_policy (what `sdac-ship --best` ships). Picking the
+            # minimum of many noisy evaluations on one seed selects for luck, so it must
+            # also keep every limit without a fall on a held-out seed, and it is scored by
+            # the mean RMS of both.
+            check = self._evaluate(CONFIRM_SEED)
+            score = 0.5 * (res.rms_vx + check.rms_vx)
+            d.update(confirm_rms_vx=check.rms_vx, confirm_limits_met=check.limits_met,
+                     confirm_fall_rate=check.fall_rate)
+            if check.limits_met and check.fall_rate == 0.0 and score < self.best_rms_vx():
+                from sdac_ros.agent import Policy
+                Policy.from_tensors(self.agent.export_policy(), info=self.policy_metadata()
+                                    ).save(self.run_dir / 'best_policy.safetensors')
+                d.update(saved_best=True, best_score=score)
+        d['eval_seconds'] = time.perf_counter() - t0
         flat = {k: v for k, v in d.items() if not isinstance(v, list)}
         for name, rate in zip(res.cost_names, res.cost_rates):
             flat[f'cost_{name}'] = rate
