@@ -1,12 +1,14 @@
-"""Training throughput, fast preset vs paper preset, measured in one run.
+"""Training throughput, fast preset vs paper preset vs the default schedule, in one run.
 
-Prints, for each preset: environment steps per second collected by the fleet with the
-preset's actor in the loop, seconds per SDAC update (one update on a replay filled from
-the fleet), and their ratio; then the wall time to the first evaluation that meets every
-cost limit — by training the fast preset until it does (`--train-minutes` caps it), or read
-from an existing run's eval.csv (`--from-run runs/x`).
+Prints, for the fast and paper presets and the default schedule (fast + the `sdac:`
+overrides of config/train.yaml): environment steps per second collected by the fleet with
+the actor in the loop, seconds per SDAC update (one update on a replay filled from the
+fleet), and their ratios; then the wall time to the first evaluation that meets every cost
+limit — by training the fast preset until it does (`--train-minutes` caps it), or, for
+existing runs (`--from-run DIR`, repeatable), the training time to each tracking level.
 
-    python bench/bench_training.py [--robot mini_cheetah] [--train-minutes 60] [--from-run DIR]
+    python bench/bench_training.py [--robot mini_cheetah] [--train-minutes 60]
+                                   [--from-run DIR ...] [--skip-paper]
 """
 from __future__ import annotations
 
@@ -52,12 +54,23 @@ def collect_and_update(robot: str, preset: str, num_envs: int, threads: int,
     return collect_rate, update_s, stats
 
 
-def first_feasible_from_csv(path: Path) -> tuple[float, int] | None:
+def first_feasible_from_csv(path: Path, rms_vx: float = float('inf')
+                            ) -> tuple[float, int] | None:
+    """(training seconds, env steps) of the first evaluation that met every limit with no
+    fall and RMS v_x <= rms_vx; None if there is none."""
     with open(path, newline='') as f:
         for row in csv.DictReader(f):
-            if row.get('limits_met') in ('True', 'true', '1'):
+            if (row.get('limits_met') in ('True', 'true', '1')
+                    and float(row.get('fall_rate') or 0) == 0.0
+                    and float(row['rms_vx']) <= rms_vx):
                 return float(row['time']), int(float(row['steps']))
     return None
+
+
+def default_sdac_overrides() -> dict:
+    """The `sdac:` overrides of config/train.yaml (what `sdac-train` uses by default)."""
+    from sim_bridge.paths import config_dir
+    return dict(TrainConfig.from_yaml(config_dir() / 'train.yaml').sdac)
 
 
 def main() -> None:
@@ -66,12 +79,17 @@ def main() -> None:
     p.add_argument('--num-envs', type=int, default=16)
     p.add_argument('--threads', type=int, default=2)
     p.add_argument('--train-minutes', type=float, default=60.0)
-    p.add_argument('--from-run', default=None, help='read eval.csv of this run instead')
+    p.add_argument('--from-run', action='append', default=[],
+                   help="read this run's eval.csv instead of training (repeatable: runs are "
+                        'compared by the training time to each tracking level)')
     p.add_argument('--skip-paper', action='store_true')
     args = p.parse_args()
     fast_sdac = {'update_every': 2000, 'latest_steps': 2000, 'init_log_std': -3.0}
     rows = []
-    for preset, task, over in [('fast', FAST_TASK, fast_sdac), ('paper', {}, {})]:
+    default_sdac = {**fast_sdac, **default_sdac_overrides()}
+    for name, preset, task, over in [('fast', 'fast', FAST_TASK, fast_sdac),
+                                     ('paper', 'paper', {}, {}),
+                                     ('default', 'fast', FAST_TASK, default_sdac)]:
         if preset == 'paper' and args.skip_paper:
             continue
         rate, upd, stats = collect_and_update(args.robot, preset, args.num_envs, args.threads,
@@ -79,18 +97,30 @@ def main() -> None:
         every = SDACConfig.preset(preset, **over).update_every
         # wall seconds per environment step of training: collection + amortised update
         per_step = 1.0 / rate + upd / every
-        rows.append((preset, rate, upd, every, 1.0 / per_step))
-        print(f'{preset:5s}: collect {rate:8.0f} env steps/s | update {upd:7.2f} s '
+        rows.append((name, rate, upd, every, 1.0 / per_step))
+        print(f'{name:7s}: collect {rate:8.0f} env steps/s | update {upd:7.2f} s '
               f'(critic {stats.get("time/critic", 0):.2f} s, td targets '
               f'{stats.get("time/td_targets", 0):.3f} s, policy {stats.get("time/policy", 0):.2f} s)'
               f' every {every} steps | training {1.0 / per_step:7.0f} env steps/s', flush=True)
-    if len(rows) == 2:
-        print(f'fast / paper: training throughput ratio {rows[0][4] / rows[1][4]:.1f}x, '
-              f'update time ratio {rows[1][2] / rows[0][2]:.1f}x')
+    by = {r[0]: r for r in rows}
+    if 'paper' in by:
+        print(f'fast / paper: training throughput ratio {by["fast"][4] / by["paper"][4]:.1f}x, '
+              f'update time ratio {by["paper"][2] / by["fast"][2]:.1f}x')
+    f, d = by['fast'], by['default']
+    print(f'default / fast: policy updates per second of training '
+          f'{(d[4] / d[3]) / (f[4] / f[3]):.2f}x, env steps per second {d[4] / f[4]:.2f}x')
     if args.from_run:
-        found = first_feasible_from_csv(Path(args.from_run) / 'eval.csv')
-        print('first evaluation meeting every limit (from run):',
-              f'{found[0] / 60:.1f} min at {found[1]:,d} steps' if found else 'none yet')
+        levels = [float('inf'), 0.8, 0.6, 0.5, 0.4, 0.3, 0.25]
+        print('training time to the first evaluation within every limit, no fall, and '
+              'RMS v_x <= level:')
+        print('run'.ljust(28) + ''.join(('any' if lv == float('inf') else f'{lv:.2f}').rjust(10)
+                                        for lv in levels))
+        for run_dir in args.from_run:
+            cells = []
+            for lv in levels:
+                found = first_feasible_from_csv(Path(run_dir) / 'eval.csv', lv)
+                cells.append(f'{found[0] / 60:.0f} min' if found else '—')
+            print(str(run_dir).ljust(28) + ''.join(c.rjust(10) for c in cells))
         return
     run = Path('runs/bench_training')
     cfg = TrainConfig(robot=args.robot, preset='fast', sdac=fast_sdac, task=FAST_TASK,
