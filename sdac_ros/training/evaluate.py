@@ -40,6 +40,11 @@ class EvalResult:
     def limits_met(self) -> bool:
         return all(r <= lim for r, lim in zip(self.cost_rates, self.cost_limits))
 
+    @property
+    def safe(self) -> bool:
+        """Every cost limit holds and no episode fell."""
+        return self.limits_met and self.fall_rate == 0.0
+
     def to_dict(self) -> dict:
         d = asdict(self)
         d['limits_met'] = self.limits_met
@@ -60,7 +65,6 @@ def evaluate(act: Callable[[np.ndarray], np.ndarray], robot: str = 'mini_cheetah
         obs = env.reset(seed=seed)
         ret = np.zeros(episodes)
         cost_sum = np.zeros((episodes, env.num_costs))
-        err_vx, err_wz, n_err = 0.0, 0.0, 0
         fallen = np.zeros(episodes, dtype=bool)
         cmd0 = env.commands.copy()
         ep = np.zeros((4, episodes))                      # Σ v_x, Σ ω_z, Σ e_vx², Σ e_wz²
@@ -72,15 +76,12 @@ def evaluate(act: Callable[[np.ndarray], np.ndarray], robot: str = 'mini_cheetah
             cost_sum += res.costs
             state = env.last_state                         # state after the step (before reset)
             alive = ~(fallen | res.info['fallen'])
-            err_vx += float(np.sum((state.base_lin_vel[alive, 0] - cmd[alive, 0]) ** 2))
-            err_wz += float(np.sum((state.base_ang_vel[alive, 2] - cmd[alive, 2]) ** 2))
-            n_err += int(alive.sum())
             vx, wz = state.base_lin_vel[:, 0], state.base_ang_vel[:, 2]
             ep += alive * np.stack([vx, wz, (vx - cmd[:, 0]) ** 2, (wz - cmd[:, 2]) ** 2])
             ep_n += alive
             fallen |= res.info['fallen']
             obs = res.obs
-        n_err = max(n_err, 1)
+        n_err = max(ep_n.sum(), 1)                     # steps before a fall, all episodes
         k = np.maximum(ep_n, 1)
         rows = [{'cmd_vx': float(cmd0[i, 0]), 'cmd_wz': float(cmd0[i, 2]),
                  'mean_vx': float(ep[0, i] / k[i]), 'mean_wz': float(ep[1, i] / k[i]),
@@ -89,7 +90,8 @@ def evaluate(act: Callable[[np.ndarray], np.ndarray], robot: str = 'mini_cheetah
                 for i in range(episodes)]
         return EvalResult(
             episodes=episodes, steps=steps, mean_return=float(ret.mean()),
-            rms_vx=float(np.sqrt(err_vx / n_err)), rms_wz=float(np.sqrt(err_wz / n_err)),
+            rms_vx=float(np.sqrt(ep[2].sum() / n_err)),
+            rms_wz=float(np.sqrt(ep[3].sum() / n_err)),
             cost_rates=[float(x) for x in cost_sum.mean(axis=0) / steps],
             cost_limits=[float(x) for x in env.cost_limits],
             cost_names=list(env.cost_names), fall_rate=float(fallen.mean()),

@@ -84,7 +84,7 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
     res = evaluate(lambda o: policy.act(o, deterministic=True), robot=name, episodes=episodes,
                    seed=seed, task_overrides=info['task'])
     table = format_table(res)
-    walks = res.limits_met and res.fall_rate == 0.0 and res.rms_vx < 0.25
+    walks = res.safe and res.rms_vx < 0.25
     status = ('meets the walking targets (every limit, no fall, RMS v_x < 0.25 m/s)' if walks
               else 'INTERIM: does not meet the walking targets (every limit, no fall, '
                    'RMS v_x < 0.25 m/s); see the table')

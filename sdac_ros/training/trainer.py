@@ -330,8 +330,7 @@ class Trainer:
         d.pop('per_episode', None)                 # keeps the checkpoint's history small
         d.update(steps=self.steps, time=round(self.elapsed, 1))
         self.history.append(d)
-        ok = res.limits_met and res.fall_rate == 0.0
-        if ok and res.rms_vx < self.best_rms_vx():
+        if res.safe and res.rms_vx < self.best_rms_vx():
             # A candidate for best_policy (what `sdac-ship --best` ships). Picking the
             # minimum of many noisy evaluations on one seed selects for luck, so it must
             # also keep every limit without a fall on a held-out seed, and it is scored by
@@ -340,7 +339,7 @@ class Trainer:
             score = 0.5 * (res.rms_vx + check.rms_vx)
             d.update(confirm_rms_vx=check.rms_vx, confirm_limits_met=check.limits_met,
                      confirm_fall_rate=check.fall_rate)
-            if check.limits_met and check.fall_rate == 0.0 and score < self.best_rms_vx():
+            if check.safe and score < self.best_rms_vx():
                 from sdac_ros.agent import Policy
                 Policy.from_tensors(self.agent.export_policy(), info=self.policy_metadata()
                                     ).save(self.run_dir / 'best_policy.safetensors')
