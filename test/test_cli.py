@@ -27,9 +27,11 @@ def run_dir(tmp_path_factory):
 
 
 def test_ship_writes_policy_and_card_then_eval_reads_it(run_dir, tmp_path, capsys):
-    path = ship(run_dir, tmp_path, episodes=2)
+    path = ship(run_dir, tmp_path, episodes=2, heldout_seeds=(7,))
     card = (tmp_path / 'mini_cheetah.md').read_text()
     assert path.is_file() and '| every cost limit holds |' in card
+    row = [l for l in card.splitlines() if l.startswith('| 7 |')]    # the held-out seed's row
+    assert len(row) == 1 and row[0].count('|') == 9
     assert '"use_trajectory_generator": true' in card      # task settings travel with it
     from sdac_ros.agent import Policy
     assert Policy.from_file(path).info['task']['use_trajectory_generator'] is True
@@ -38,6 +40,27 @@ def test_ship_writes_policy_and_card_then_eval_reads_it(run_dir, tmp_path, capsy
                       '--steps', '20']) == 0
     out = capsys.readouterr().out
     assert 'RMS v_x' in out and 'cost rate contact_timing' in out and 'fall rate' in out
+
+
+def test_ship_a_kept_policy_file_of_the_run(run_dir, tmp_path):
+    """`--policy-file`: ship an exported policy (e.g. a kept best_policy copy), not the
+    run's current actor; the run's checkpoint still supplies the card's facts."""
+    import numpy as np
+    from sdac_ros.agent import SDAC, Policy
+    agent = SDAC.load(run_dir / 'checkpoint.safetensors', device='cpu')
+    tensors = {k: v + 0.01 if k.startswith('actor') else v      # differs from the run's actor
+               for k, v in agent.export_policy().items()}
+    kept = tmp_path / 'kept.safetensors'
+    Policy.from_tensors(tensors, info={'steps': 100}).save(kept)
+    path = ship(run_dir, tmp_path / 'out', episodes=1, heldout_seeds=(), best_file=kept)
+    card = (tmp_path / 'out' / 'mini_cheetah.md').read_text()
+    assert 'training: 100 env steps' in card and 'best evaluation of the run' in card
+    obs = np.random.default_rng(0).normal(size=(3, 119)).astype(np.float32)
+    np.testing.assert_array_equal(Policy.from_file(path).act(obs, deterministic=True),
+                                  Policy.from_file(kept).act(obs, deterministic=True))
+    with pytest.raises(FileNotFoundError):
+        ship(run_dir, tmp_path / 'out', episodes=1, heldout_seeds=(),
+             best_file=tmp_path / 'missing.safetensors')
 
 
 def test_cli_bad_input_is_one_clear_line(tmp_path, capsys):

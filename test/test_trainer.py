@@ -87,7 +87,7 @@ def test_warm_start_branches_a_run_with_new_settings(tmp_path):
     assert branch.steps == 4 * 4 * 50
     assert Trainer(tiny(tmp_path / 'branch', 4 * 4 * 50)).lineage == branch.lineage  # resumed
     from sdac_ros.training.ship import ship
-    ship(tmp_path / 'branch', tmp_path / 'card', episodes=1)
+    ship(tmp_path / 'branch', tmp_path / 'card', episodes=1, heldout_seeds=())
     assert 'warm start: the first 400 steps' in (tmp_path / 'card' / 'mini_cheetah.md').read_text()
     with open(tmp_path / 'branch' / 'progress.csv') as f:    # the source's curve continues
         assert [int(r['steps']) for r in csv.DictReader(f)] == [200, 400, 600, 800]

@@ -45,10 +45,35 @@ def _lineage_lines(trainer: dict) -> list[str]:
     return lines
 
 
+HELDOUT_SEEDS = (1, 2, 3)
+
+
+def _heldout_table(act, name: str, task: dict, episodes: int, seeds) -> list[str]:
+    """Card lines: the same evaluation on other seeds (the trainer picks checkpoints on
+    seed 12345, so the headline table alone can flatter a lucky checkpoint)."""
+    from sdac_ros.training.evaluate import evaluate
+    if not seeds:
+        return []
+    rows, names = [], None
+    for s in seeds:
+        r = evaluate(act, robot=name, episodes=episodes, seed=s, task_overrides=task)
+        names = r.cost_names
+        rows.append(f'| {s} | {r.rms_vx:.3f} | {r.rms_wz:.3f} | '
+                    + ' | '.join(f'{c:.4f}' for c in r.cost_rates)
+                    + f' | {r.fall_rate:.3f} | {"yes" if r.safe else "no"} |')
+    return ['## Held-out evaluation seeds', '',
+            f'The same evaluation on other seeds (`sdac-eval --robot {name} --seed S`); '
+            'the trainer picks checkpoints on seed 12345.', '',
+            '| seed | RMS v_x | RMS ω_z | ' + ' | '.join(names) + ' | fall rate | every limit, no fall |',
+            '|---|---|---|' + '---|' * len(names) + '---|---|', *rows, '']
+
+
 def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
-         best: bool = False) -> Path:
+         best: bool = False, heldout_seeds=HELDOUT_SEEDS, best_file: Path | None = None) -> Path:
     """Export the run's current actor (or, with `best`, the run's best_policy.safetensors:
-    the best evaluation so far that kept every limit without a fall) and write its card."""
+    the best evaluation so far that kept every limit without a fall; `best_file` names another
+    exported policy of the same run, e.g. a kept snapshot) and write its card, with the
+    evaluation table on `seed` and one row per held-out seed."""
     from sdac_ros.agent import SDAC, Policy, checkpoint
     from sdac_ros.training.evaluate import evaluate, format_table
 
@@ -65,8 +90,9 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
             'updates': trainer.get('updates'), 'wall_time_s': trainer.get('elapsed'),
             'seed': train_cfg.get('seed'), 'machine': _machine(),
             'shipped': datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}
-    if best:
-        best_file = run_dir / 'best_policy.safetensors'
+    if best or best_file is not None:
+        best = True
+        best_file = Path(best_file) if best_file is not None else run_dir / 'best_policy.safetensors'
         if not best_file.is_file():
             raise FileNotFoundError(f'{best_file}: no evaluation of this run kept every limit')
         chosen = Policy.from_file(best_file)
@@ -99,7 +125,9 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
             f'- machine: {info["machine"]}', f'- seed: {info["seed"]}',
             f'- shipped: {info["shipped"]}', '',
             f'## Evaluation (`sdac-eval --robot {name}`: {episodes} episodes × 500 steps, '
-            f'seed {seed})', '', table, '']
+            f'seed {seed})', '', table, '',
+            *_heldout_table(lambda o: policy.act(o, deterministic=True), name, info['task'],
+                            episodes, heldout_seeds)]
     (out_dir / f'{name}.md').write_text('\n'.join(card))
     print('\n'.join(card))
     return path
@@ -115,9 +143,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--episodes', type=int, default=20)
     p.add_argument('--best', action='store_true',
                    help='ship best_policy.safetensors (best evaluation within every limit)')
+    p.add_argument('--policy-file', default=None,
+                   help="ship this exported policy of the run instead (e.g. a kept copy of an "
+                        "earlier best_policy.safetensors); the run's checkpoint gives the facts")
+    p.add_argument('--heldout-seeds', type=int, nargs='*', default=list(HELDOUT_SEEDS),
+                   help='also evaluate on these seeds and list them on the card (default 1 2 3)')
     args = p.parse_args(argv)
     ship(Path(args.run_dir), Path(args.out) if args.out else policies_dir(), args.episodes,
-         best=args.best)
+         best=args.best, heldout_seeds=args.heldout_seeds,
+         best_file=Path(args.policy_file) if args.policy_file else None)
     return 0
 
 
