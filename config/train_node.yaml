@@ -18,6 +18,7 @@
     device: auto                 # auto | cpu | cuda | cuda:<i>
     eval_every: 100000           # local: env steps between evaluations (0 = never)
     eval_episodes: 20
+    keep_candidates: 5           # policies of the 5 best safe evaluations in run_dir/candidates
     checkpoint_every: 1          # local: episode rounds; topic: updates between checkpoints
     resume: true                 # continue from run_dir/checkpoint.safetensors if present
     init_from: ''                # warm start from another run's checkpoint ('' = scratch)

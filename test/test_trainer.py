@@ -149,3 +149,34 @@ def test_best_policy_must_also_pass_a_held_out_seed(tmp_path, monkeypatch):
         rows = list(csv.DictReader(f))
     assert [r['confirm_rms_vx'] for r in rows] == ['0.6', '0.4', '0.7', '0.5']
     trainer.close()
+
+
+def test_candidates_keep_the_k_best_safe_evaluations(tmp_path, monkeypatch):
+    """keep_candidates = 2: the policies of the two lowest-RMS safe evaluations stay in
+    candidates/ (named by step, RMS in their info); unsafe ones are never kept."""
+    from sdac_ros.agent import Policy
+    from sdac_ros.training import evaluate as ev
+
+    rms_plan = iter([(0.5, 0.0), (0.3, 0.1), (0.4, 0.0), (0.6, 0.0), (0.35, 0.0)])
+
+    def evaluate(act, robot, episodes, seed, task_overrides, num_threads):
+        rms, fall = next(rms_plan) if seed == 12345 else (9.0, 1.0)   # confirmations fail
+        return ev.EvalResult(episodes=2, steps=50, mean_return=-1.0, rms_vx=rms, rms_wz=0.1,
+                             cost_rates=[0.0, 0.0, 0.1], cost_limits=[0.025, 0.025, 0.4],
+                             cost_names=['tilt', 'com_height', 'contact_timing'],
+                             fall_rate=fall)
+
+    monkeypatch.setattr(ev, 'evaluate', evaluate)
+    cfg = tiny(tmp_path / 'c', 0, resume=False)
+    cfg.keep_candidates = 2
+    trainer = Trainer(cfg)
+    kept = []
+    for i in range(5):
+        trainer.steps = 1000 * (i + 1)                 # candidates are named by step
+        kept.append(bool(trainer.run_evaluation().get('kept_candidate')))
+    trainer.close()
+    assert kept == [True, False, True, False, True]    # 0.3 fell; 0.6 is not among the 2 best
+    files = sorted((tmp_path / 'c' / 'candidates').glob('policy_*.safetensors'))
+    assert [f.name for f in files] == ['policy_000003000.safetensors',
+                                       'policy_000005000.safetensors']
+    assert [Policy.from_file(f).info['eval_rms_vx'] for f in files] == [0.4, 0.35]

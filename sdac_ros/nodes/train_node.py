@@ -56,6 +56,8 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
     'device': ("torch device: 'auto' (CUDA when present), 'cpu', 'cuda' or 'cuda:<i>'", None),
     'eval_every': ('local: environment steps between evaluations (0 = never)', (0, 2**62)),
     'eval_episodes': ('local: episodes per evaluation', (1, 100000)),
+    'keep_candidates': ('local: keep the policies of this many best safe evaluations in '
+                        'run_dir/candidates (0 = none)', (0, 1000)),
     'checkpoint_every': ('local: episode rounds between checkpoints; topic: updates between '
                          'checkpoints', (1, 1000000)),
     'resume': ('continue from run_dir/checkpoint.safetensors when it exists', None),

@@ -40,6 +40,12 @@ class TrainConfig:
     """Run the evaluation every this many environment steps (0: never)."""
     eval_episodes: int = 20
     """Episodes (500 steps each, run in parallel) per evaluation."""
+    keep_candidates: int = 5
+    """Keep the exported policies of this many evaluations that kept every limit without a
+    fall, the lowest RMS v_x on the evaluation seed, as run_dir/candidates/policy_<steps>
+    .safetensors (0: none). best_policy.safetensors needs a held-out confirmation too; the
+    candidates let you check more seeds later (`sdac-eval --policy`, `sdac-ship
+    --policy-file`) instead of losing a good checkpoint to the next update."""
     checkpoint_every: int = 1
     """Write the checkpoint every this many episode rounds (checkpoints are taken at
     episode boundaries, where the fleet's state is fully given by the seed)."""

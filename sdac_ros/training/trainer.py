@@ -344,12 +344,39 @@ class Trainer:
                 Policy.from_tensors(self.agent.export_policy(), info=self.policy_metadata()
                                     ).save(self.run_dir / 'best_policy.safetensors')
                 d.update(saved_best=True, best_score=score)
+        if res.safe:
+            d['kept_candidate'] = self._keep_candidate(res.rms_vx)
         d['eval_seconds'] = time.perf_counter() - t0
         flat = {k: v for k, v in d.items() if not isinstance(v, list)}
         for name, rate in zip(res.cost_names, res.cost_rates):
             flat[f'cost_{name}'] = rate
         self.eval_log.write(flat)
         return d
+
+    def _keep_candidate(self, rms_vx: float) -> bool:
+        """Save this policy into candidates/ if it is among the `keep_candidates` lowest
+        RMS v_x of the safe evaluations there; drop the worst beyond that. True if kept."""
+        k = self.cfg.keep_candidates
+        if k <= 0:
+            return False
+        from sdac_ros.agent import Policy
+        folder = self.run_dir / 'candidates'
+        kept = []                                          # (rms_vx, path) of the kept ones
+        for f in folder.glob('policy_*.safetensors') if folder.is_dir() else []:
+            try:
+                kept.append((float(Policy.from_file(f).info['eval_rms_vx']), f))
+            except (KeyError, ValueError, OSError):
+                continue                                   # not ours: leave it alone
+        kept.sort()
+        if len(kept) >= k and rms_vx >= kept[k - 1][0]:
+            return False
+        folder.mkdir(exist_ok=True)
+        info = {**self.policy_metadata(), 'eval_rms_vx': rms_vx}
+        Policy.from_tensors(self.agent.export_policy(), info=info).save(
+            folder / f'policy_{self.steps:09d}.safetensors')
+        for _, f in kept[k - 1:]:                          # the new one pushed these out
+            f.unlink()
+        return True
 
     # ------------------------------------------------------ topic collector
     def ingest(self, actor_id: int, arrays: dict[str, np.ndarray]) -> None:
