@@ -90,15 +90,17 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
             'updates': trainer.get('updates'), 'wall_time_s': trainer.get('elapsed'),
             'seed': train_cfg.get('seed'), 'machine': _machine(),
             'shipped': datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}
-    if best or best_file is not None:
-        best = True
-        best_file = Path(best_file) if best_file is not None else run_dir / 'best_policy.safetensors'
+    if best and best_file is None:
+        best_file = run_dir / 'best_policy.safetensors'
+    best = best_file is not None                 # the card names what was shipped
+    if best:
+        best_file = Path(best_file)
         if not best_file.is_file():
             raise FileNotFoundError(f'{best_file}: no evaluation of this run kept every limit')
         chosen = Policy.from_file(best_file)
         info.update(steps=chosen.info.get('steps', info['steps']), source='best evaluation')
         for h in trainer.get('history', []):
-            if h.get('saved_best') and h.get('steps') == info['steps']:
+            if h.get('steps') == info['steps']:        # the evaluation that chose it
                 info['wall_time_s'] = h.get('time', info['wall_time_s'])
         policy = Policy.from_tensors(chosen.tensors(), info=info)
     else:
