@@ -27,6 +27,7 @@ import numpy as np
 
 from sdac_ros.task.config import TaskConfig
 from sdac_ros.task.env import LocomotionEnv
+from sim_bridge.robot import load_robot
 
 LIFTS = (0.02, 0.03, 0.05)
 SIGMAS = (0.01, 0.03, 0.05, 0.1)
@@ -62,9 +63,8 @@ def main() -> None:
     p.add_argument('--steps', type=int, default=500)
     args = p.parse_args()
     for robot in args.robots:
-        env = LocomotionEnv(robot, num_envs=1)
-        n_joints, per_leg = env.act_dim, env.act_dim // env.spec.n_legs
-        env.close()
+        spec = load_robot(robot)
+        n_joints, per_leg = spec.n_joints, spec.n_joints // spec.n_legs
         rows = [('stand', {})]
         rows += [(f'lift {h:.2f} m', {'lift': h}) for h in LIFTS]
         rows += [(f'noise σ {s:.2f}', {'sigma': s}) for s in SIGMAS]

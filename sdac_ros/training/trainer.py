@@ -340,9 +340,7 @@ class Trainer:
             d.update(confirm_rms_vx=check.rms_vx, confirm_limits_met=check.limits_met,
                      confirm_fall_rate=check.fall_rate)
             if check.safe and score < self.best_rms_vx():
-                from sdac_ros.agent import Policy
-                Policy.from_tensors(self.agent.export_policy(), info=self.policy_metadata()
-                                    ).save(self.run_dir / 'best_policy.safetensors')
+                self._save_policy(self.run_dir / 'best_policy.safetensors')
                 d.update(saved_best=True, best_score=score)
         if res.safe:
             d['kept_candidate'] = self._keep_candidate(res.rms_vx)
@@ -352,6 +350,12 @@ class Trainer:
             flat[f'cost_{name}'] = rate
         self.eval_log.write(flat)
         return d
+
+    def _save_policy(self, path: Path, **info: Any) -> None:
+        """Export the current actor + normaliser as a policy file (atomic write)."""
+        from sdac_ros.agent import Policy
+        Policy.from_tensors(self.agent.export_policy(),
+                            info={**self.policy_metadata(), **info}).save(path)
 
     def _keep_candidate(self, rms_vx: float) -> bool:
         """Save this policy into candidates/ if it is among the `keep_candidates` lowest
@@ -371,9 +375,7 @@ class Trainer:
         if len(kept) >= k and rms_vx >= kept[k - 1][0]:
             return False
         folder.mkdir(exist_ok=True)
-        info = {**self.policy_metadata(), 'eval_rms_vx': rms_vx}
-        Policy.from_tensors(self.agent.export_policy(), info=info).save(
-            folder / f'policy_{self.steps:09d}.safetensors')
+        self._save_policy(folder / f'policy_{self.steps:09d}.safetensors', eval_rms_vx=rms_vx)
         for _, f in kept[k - 1:]:                          # the new one pushed these out
             f.unlink()
         return True
