@@ -179,8 +179,10 @@ def test_sim_and_policy_flow_at_50hz_of_sim_time(spec):
         g.spawn('sim_bridge.node', 'sim_bridge_node', mode='lockstep')
         g.spawn('sdac_ros.nodes.policy_node', 'policy_node', random_init=True,
                 use_sim_time=True)
-        js = g.record('joint_states', JointState)
-        jc = g.record('joint_commands', JointState)
+        # deep queues: the lockstep graph runs far faster than real time, and a loaded
+        # machine's probe must not drop states whose commands it then receives
+        js = g.record('joint_states', JointState, qos=1000)
+        jc = g.record('joint_commands', JointState, qos=1000)
         clock = g.record('/clock', Clock)
         pub = g.node.create_publisher(Twist, 'cmd_vel', 10)
         cmd = Twist()
