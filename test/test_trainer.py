@@ -100,6 +100,22 @@ def test_warm_start_branches_a_run_with_new_settings(tmp_path):
         Trainer(tiny(tmp_path / 'none', 400, init_from=str(tmp_path / 'missing')))
 
 
+def test_warm_start_takes_this_runs_entropy_setting(tmp_path):
+    """A branch may change β or switch to adaptive β: the source's β is not restored."""
+    run(Trainer(tiny(tmp_path / 'src', 2 * 4 * 50, resume=False)))       # fixed β = 0.001
+    cfg = tiny(tmp_path / 'beta0', 400, init_from=str(tmp_path / 'src'))
+    cfg.sdac['entropy_coef'] = 0.0
+    assert Trainer(cfg).agent.beta == 0.0
+    cfg = tiny(tmp_path / 'adaptive', 3 * 4 * 50, init_from=str(tmp_path / 'src'))
+    cfg.sdac.update(entropy='adaptive', entropy_coef=0.01)
+    branch = Trainer(cfg)
+    assert branch.agent.beta == pytest.approx(0.01)          # starts at this run's coefficient
+    run(branch)
+    assert branch.agent.beta != pytest.approx(0.01)          # and adapts from there
+    resumed = Trainer(tiny(tmp_path / 'adaptive', 3 * 4 * 50))   # its own checkpoint: exact
+    assert resumed.agent.beta == branch.agent.beta
+
+
 def test_resume_drops_log_rows_written_after_the_checkpoint(tmp_path):
     first = Trainer(tiny(tmp_path / 'r', 2 * 4 * 50, resume=False))
     run(first)

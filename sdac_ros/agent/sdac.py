@@ -690,7 +690,11 @@ class SDAC:
             load_module(self.critics, 'critics.')
             ckpt.unflatten_optimizer(self.critic_opt, tensors, meta['optim']['critic'],
                                      'optim.critic.')
-            if self.log_beta is not None:
+            # β is state only when adaptive. A checkpoint of a fixed-β run leaves an adaptive
+            # agent's log β at log(entropy_coef) with a fresh Adam (a warm start that switches
+            # to adaptive β); a fixed-β agent keeps its own entropy_coef (a warm start that
+            # changes β), whatever the checkpoint's β was.
+            if self.log_beta is not None and 'entropy.log_beta' in tensors:
                 with torch.no_grad():
                     self.log_beta.copy_(tensors['entropy.log_beta'].reshape(()))
                 ckpt.unflatten_optimizer(self.beta_opt, tensors, meta['optim']['beta'],
@@ -702,7 +706,6 @@ class SDAC:
             self._np_rng.bit_generator.state = meta['rng']['numpy']
             version, state, gauss = meta['rng']['python']
             self._py_rng.setstate((version, tuple(state), gauss))
-            self._beta = float(meta['beta'])
             counters = meta['counters']
             self.total_steps = int(counters['total_steps'])
             self.num_updates = int(counters['num_updates'])
