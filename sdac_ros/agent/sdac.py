@@ -116,7 +116,6 @@ class SDAC:
         # entropy coefficient β (adaptive: Adam on log β)
         self.log_beta: torch.Tensor | None = None
         self.beta_opt: torch.optim.Optimizer | None = None
-        self._beta = float(cfg.entropy_coef)
         if cfg.entropy == 'adaptive':
             self.log_beta = torch.tensor(math.log(cfg.entropy_coef), requires_grad=True)
             self.beta_opt = torch.optim.Adam([self.log_beta], lr=cfg.entropy_lr)
@@ -133,10 +132,10 @@ class SDAC:
     # --- properties ---------------------------------------------------------------------------
     @property
     def beta(self) -> float:
-        """Current entropy coefficient β."""
+        """Current entropy coefficient β (a fixed β is the config's entropy_coef)."""
         if self.log_beta is not None:
             return float(self.log_beta.detach().exp())
-        return self._beta
+        return float(self.cfg.entropy_coef)
 
     # --- input checks -------------------------------------------------------------------------
     @staticmethod
@@ -623,7 +622,6 @@ class SDAC:
             'config': self.cfg.to_dict(),
             'counters': {'total_steps': self.total_steps, 'num_updates': self.num_updates,
                          'last_update_step': self.last_update_step},
-            'beta': self._beta,
             'optim': meta_optim,
             'include_replay': bool(include_replay),
             'rng': {'numpy': self._np_rng.bit_generator.state,
