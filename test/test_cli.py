@@ -113,4 +113,10 @@ def test_per_episode_rows_add_up_to_the_table(capsys):
     assert table.count('\n') == 1 + 3 and '| cmd v_x |' in table
     assert eval_main(['--robot', 'mini_cheetah', '--episodes', '2', '--steps', '10',
                       '--per-episode']) == 0
+    # a policy trained on focused commands is still evaluated on the full ranges
+    focused = evaluate(lambda o: np.zeros((o.shape[0], 12)), robot='mini_cheetah', episodes=3,
+                       steps=30, seed=7, task_overrides={
+                           'command_focus_fraction': 1.0,
+                           'command_focus_ranges': {'vx': [0.0, 0.01]}})
+    assert [r['cmd_vx'] for r in focused.per_episode] == [r['cmd_vx'] for r in rows]
     assert '| cmd v_x | mean v_x |' in capsys.readouterr().out

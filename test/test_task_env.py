@@ -233,3 +233,41 @@ def test_last_state_and_observe():
     rest = np.ones(env.obs_dim, bool)
     rest[:6] = False
     np.testing.assert_array_equal(obs2[:, rest], obs[:, rest])
+
+
+def test_command_focus_draws_a_fraction_from_the_sub_range():
+    """command_focus_fraction of the episodes take v_x from the focused sub-range; the rest
+    and the other commands stay uniform in the robot's full ranges; off = the old draws."""
+    robot = ROBOTS[0]
+    spec_lo = LocomotionEnv(robot, num_envs=1, seed=0).spec.command_ranges['vx']
+    n, frac, (flo, fhi) = 4000, 0.5, (0.1, 0.6)
+    cfg = TaskConfig(command_focus_fraction=frac, command_focus_ranges={'vx': [flo, fhi]})
+    env = LocomotionEnv(robot, num_envs=n, seed=3, config=cfg)
+    vx = env.commands[:, 0]
+    assert np.all((vx >= spec_lo[0]) & (vx <= spec_lo[1]))
+    inside = np.mean((vx >= flo) & (vx <= fhi))
+    width = (fhi - flo) / (spec_lo[1] - spec_lo[0])
+    expected = frac + (1 - frac) * width                 # focused + uniform ones that land there
+    assert abs(inside - expected) < 4 * math.sqrt(expected * (1 - expected) / n)
+    # ω_z is still uniform over the whole range (not narrowed for the focused episodes)
+    wz_lo, wz_hi = env.spec.command_ranges['wz']
+    assert env.commands[:, 2].min() < wz_lo + 0.05 and env.commands[:, 2].max() > wz_hi - 0.05
+    # fraction 0 (the default) draws exactly what it drew before the option existed
+    a = LocomotionEnv(robot, num_envs=8, seed=1, config=TaskConfig()).commands
+    b = LocomotionEnv(robot, num_envs=8, seed=1, config=TaskConfig(
+        command_focus_ranges={'vx': [flo, fhi]})).commands
+    np.testing.assert_array_equal(a, b)
+
+
+def test_command_focus_bad_settings_raise():
+    with pytest.raises(ValueError, match='needs command_focus_ranges'):
+        TaskConfig(command_focus_fraction=0.3)
+    with pytest.raises(ValueError, match=r'in \[0, 1\]'):
+        TaskConfig(command_focus_fraction=1.5, command_focus_ranges={'vx': [0, 1]})
+    with pytest.raises(ValueError, match='unknown command'):
+        TaskConfig(command_focus_ranges={'vz': [0, 1]})
+    with pytest.raises(ValueError, match='lo <= hi'):
+        TaskConfig(command_focus_ranges={'vx': [1, 0]})
+    with pytest.raises(ValueError, match='not inside'):
+        LocomotionEnv(ROBOTS[0], num_envs=2, seed=0, config=TaskConfig(
+            command_focus_fraction=0.5, command_focus_ranges={'vx': [0, 30]}))

@@ -62,6 +62,16 @@ class TaskConfig:
     observation_noise_std: float = 0.0
     """Std of additive Gaussian noise on every observation entry (0 = off, the paper)."""
 
+    command_focus_fraction: float = 0.0
+    """Fraction of the training episodes whose command is drawn uniformly from
+    `command_focus_ranges` instead of the robot's full command ranges (0 = off, the paper).
+    A training-distribution choice only: the evaluation (sdac_ros/training/evaluate.py)
+    always draws from the full ranges, and the reward, costs and SDAC are unchanged."""
+
+    command_focus_ranges: dict | None = None
+    """{vx | vy | wz: [lo, hi]} sub-ranges for the focused episodes (m/s, rad/s; each inside
+    the robot's range, checked by LocomotionEnv); keys left out use the full range."""
+
     def __post_init__(self) -> None:
         if self.episode_length < 1:
             raise ValueError(f'episode_length must be >= 1, got {self.episode_length}')
@@ -76,6 +86,23 @@ class TaskConfig:
             raise ValueError(f'foot_lift_height must be >= 0, got {self.foot_lift_height}')
         if self.stride_gain < 0.0:
             raise ValueError(f'stride_gain must be >= 0, got {self.stride_gain}')
+        if not 0.0 <= self.command_focus_fraction <= 1.0:
+            raise ValueError('command_focus_fraction must be in [0, 1], '
+                             f'got {self.command_focus_fraction}')
+        if self.command_focus_ranges is not None:
+            if not isinstance(self.command_focus_ranges, dict):
+                raise ValueError('command_focus_ranges must be a mapping {vx|vy|wz: [lo, hi]}, '
+                                 f'got {self.command_focus_ranges!r}')
+            for key, rng in self.command_focus_ranges.items():
+                if key not in ('vx', 'vy', 'wz'):
+                    raise ValueError(f'command_focus_ranges: unknown command {key!r} '
+                                     "(expected 'vx', 'vy' or 'wz')")
+                if (not isinstance(rng, (list, tuple)) or len(rng) != 2
+                        or not float(rng[0]) <= float(rng[1])):
+                    raise ValueError(f'command_focus_ranges[{key!r}] must be [lo, hi] with '
+                                     f'lo <= hi, got {rng!r}')
+        if self.command_focus_fraction > 0.0 and not self.command_focus_ranges:
+            raise ValueError('command_focus_fraction > 0 needs command_focus_ranges')
         if self.observation_noise_std < 0.0:
             raise ValueError('observation_noise_std must be >= 0, '
                              f'got {self.observation_noise_std}')

@@ -65,6 +65,14 @@ class LocomotionEnv(VecEnv):
         # per-episode command [v_x m/s, v_y m/s, ω_z rad/s], (N, 3)
         self._cmd_lo = np.array([self.spec.command_ranges[c][0] for c in COMMAND_KEYS])
         self._cmd_hi = np.array([self.spec.command_ranges[c][1] for c in COMMAND_KEYS])
+        # focused sub-ranges (TaskConfig.command_focus_*), inside the full ones
+        self._focus_lo, self._focus_hi = self._cmd_lo.copy(), self._cmd_hi.copy()
+        for key, (lo, hi) in (self.config.command_focus_ranges or {}).items():
+            j = COMMAND_KEYS.index(key)
+            if not self._cmd_lo[j] <= float(lo) <= float(hi) <= self._cmd_hi[j]:
+                raise ValueError(f'command_focus_ranges[{key!r}] = [{lo}, {hi}] is not inside '
+                                 f'the robot\'s range {list(self.spec.command_ranges[key])}')
+            self._focus_lo[j], self._focus_hi[j] = float(lo), float(hi)
         self.commands = np.zeros((n, 3))
         self.episode_steps = np.zeros(n, dtype=np.int64)     # control steps in this episode
         self._frozen = np.zeros(n, dtype=bool)               # fell earlier in this episode
@@ -82,9 +90,15 @@ class LocomotionEnv(VecEnv):
 
     # ------------------------------------------------------------------ commands
     def _sample_commands(self, m: int) -> np.ndarray:
-        """(m, 3) commands: uniform in the robot's ranges, or the fixed one."""
+        """(m, 3) commands: uniform in the robot's ranges (a `command_focus_fraction` of them
+        uniform in the focused sub-ranges instead), or the fixed one."""
         if self.config.resample_commands:
-            return self._rng.uniform(self._cmd_lo, self._cmd_hi, size=(m, 3))
+            cmd = self._rng.uniform(self._cmd_lo, self._cmd_hi, size=(m, 3))
+            if self.config.command_focus_fraction > 0.0:   # no extra draws when off
+                focus = self._rng.random(m) < self.config.command_focus_fraction
+                cmd[focus] = self._rng.uniform(self._focus_lo, self._focus_hi,
+                                               size=(int(focus.sum()), 3))
+            return cmd
         return np.repeat(np.asarray(self.config.fixed_command, dtype=np.float64)[None], m, 0)
 
     def set_commands(self, commands, env_ids=None) -> None:
