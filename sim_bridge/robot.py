@@ -33,6 +33,16 @@ YAML schema (every field required; angles in rad unless the name says otherwise)
     fall_height: 0.15                # base below this height counts as a fall, m
     timestep: 0.002                  # physics step, s (= MJCF option timestep)
     substeps: 10                     # physics steps per control step
+
+A robot *variant* is a YAML with the extra field `base` (another robot YAML: a name in
+config/robots, or a path relative to this file) that inherits every field of its base and
+overrides some. The one model-held field a variant may change is `kp`: the model's position
+actuators then take this kp (written into the MJCF spec when it is compiled, see
+`model_spec`), and the cross-check runs against that edited model. Every other model-held
+field (joint ranges, kd, torque limits, timestep) must still agree with the MJCF::
+
+    base: laikago.yaml
+    kp: [200, 200, ...]              # the MJCF's actuators get kp 200 instead of 100
 """
 from __future__ import annotations
 
@@ -49,7 +59,8 @@ import yaml
 from sim_bridge.paths import models_dir, robots_dir
 
 __all__ = ['RobotSpec', 'RobotConfigError', 'UnknownRobotError', 'load_robot', 'known_robots',
-           'check_against_model', 'spec_summary', 'REQUIRED_FIELDS', 'COMMAND_KEYS']
+           'check_against_model', 'model_spec', 'spec_summary', 'REQUIRED_FIELDS',
+           'COMMAND_KEYS']
 
 # YAML fields, all required (see the module docstring for units and meaning)
 REQUIRED_FIELDS: tuple[str, ...] = (
@@ -124,6 +135,8 @@ class RobotSpec:
     """Physics steps per control step."""
     source: Path
     """The YAML file this spec was read from."""
+    actuator_kp_from_yaml: bool = False
+    """True for a variant that overrides `kp`: the model's position actuators get `kp`."""
 
     @property
     def n_joints(self) -> int:
@@ -266,6 +279,46 @@ def _resolve_model(model: Any, yaml_path: Path) -> Path:
                             f'(looked in {", ".join(str(c) for c in candidates)})')
 
 
+def _read_with_base(path: Path, depth: int = 0) -> tuple[dict[str, Any], bool]:
+    """The YAML's fields with those of its `base` chain filled in, and whether a variant in
+    the chain overrides kp (which the model then takes)."""
+    raw = dict(_read_yaml(path))
+    if 'base' not in raw:
+        return raw, False
+    if depth >= 8:
+        raise RobotConfigError(f'{path}: field \'base\': more than 8 levels of base robots '
+                               '(a cycle?)')
+    base = raw.pop('base')
+    if not isinstance(base, str) or not base:
+        raise RobotConfigError(f'{path}: field \'base\': expected a robot name or YAML file, '
+                               f'got {base!r}')
+    rel = (path.parent / base) if base.endswith(('.yaml', '.yml')) else base
+    base_path = _resolve_yaml(rel)
+    if base_path == path:
+        raise RobotConfigError(f'{path}: field \'base\': a robot cannot be its own base')
+    merged, kp_override = _read_with_base(base_path, depth + 1)
+    if 'model' in merged and 'model' not in raw:   # the base's model, relative to the base
+        merged['model'] = str(_resolve_model(merged['model'], base_path))
+    merged.update(raw)
+    return merged, kp_override or 'kp' in raw
+
+
+def model_spec(spec: RobotSpec):
+    """The robot's MJCF as a mujoco.MjSpec, with a variant's kp written into its position
+    actuators (gain kp, bias −kp: τ = kp·(target − q) − kd·q̇)."""
+    import mujoco
+    mjs = mujoco.MjSpec.from_file(str(spec.model_path))
+    if spec.actuator_kp_from_yaml:
+        acts = list(mjs.actuators)
+        if len(acts) != spec.n_joints:
+            raise RobotConfigError(f'{spec.source}: field \'kp\': {spec.n_joints} joints but '
+                                   f'the model has {len(acts)} actuators')
+        for act, kp in zip(acts, spec.kp):
+            act.gainprm[0] = float(kp)
+            act.biasprm[1] = -float(kp)
+    return mjs
+
+
 def load_robot(name_or_path: str | Path) -> RobotSpec:
     """Read, check and return the RobotSpec of a robot name or a YAML file path.
 
@@ -274,7 +327,8 @@ def load_robot(name_or_path: str | Path) -> RobotSpec:
     disagreement with the MJCF model; names the field and the file).
     """
     path = _resolve_yaml(name_or_path)
-    r = _Reader(_read_yaml(path), path)
+    raw, kp_from_yaml = _read_with_base(path)
+    r = _Reader(raw, path)
     unknown = sorted(set(r.raw) - set(REQUIRED_FIELDS))
     if unknown:
         raise RobotConfigError(f'{path}: unknown field(s) {unknown}; '
@@ -346,7 +400,7 @@ def load_robot(name_or_path: str | Path) -> RobotSpec:
         gait_phase_offsets=phases, com_height_threshold=b,
         tilt_threshold=math.radians(tilt_deg), command_ranges=command_ranges,
         init_height=init_height, fall_height=fall_height, timestep=timestep,
-        substeps=substeps, source=path)
+        substeps=substeps, source=path, actuator_kp_from_yaml=kp_from_yaml)
     check_against_model(spec)
     return spec
 
@@ -368,7 +422,7 @@ def check_against_model(spec: RobotSpec, model=None) -> None:
     src = spec.source
     if model is None:
         try:
-            model = mujoco.MjModel.from_xml_path(str(spec.model_path))
+            model = model_spec(spec).compile()
         except ValueError as e:
             raise RobotConfigError(f'{src}: model {spec.model_path} does not compile: {e}') \
                 from None

@@ -36,7 +36,7 @@ from concurrent.futures import ThreadPoolExecutor
 import mujoco
 import numpy as np
 
-from sim_bridge.robot import RobotSpec, load_robot
+from sim_bridge.robot import RobotSpec, load_robot, model_spec
 from sim_bridge.state import RobotState
 
 __all__ = ['Fleet', 'build_model', 'BACKENDS', 'SENSOR_PREFIX']
@@ -58,7 +58,7 @@ def build_model(spec: RobotSpec) -> mujoco.MjModel:
     geoms of the world body, i.e. the ground), and per actuator an actuator-force sensor
     (N·m for a hinge with gear 1).
     """
-    mjs = mujoco.MjSpec.from_file(str(spec.model_path))
+    mjs = model_spec(spec)     # the MJCF (with a robot variant's kp, see sim_bridge.robot)
     for leg, geom in zip(spec.leg_names, spec.foot_geoms):
         s = mjs.add_sensor()
         s.name = f'{SENSOR_PREFIX}contact_{leg}'

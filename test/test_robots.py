@@ -222,3 +222,69 @@ def test_actuator_order_must_match_joint_order(tmp_path):
     names[0], names[3] = names[3], names[0]       # FR_hip <-> FL_hip: same limits, wrong order
     with pytest.raises(RobotConfigError, match='actuator 0 must drive joint'):
         load_robot(_write(tmp_path, raw, spec))
+
+
+def test_variant_inherits_its_base_and_writes_kp_into_the_model(tmp_path):
+    from sim_bridge.simulator import build_model
+    base = load_robot('laikago')
+    var = tmp_path / 'stiff.yaml'
+    var.write_text(yaml.safe_dump({'base': str(base.source), 'kp': [150.0] * base.n_joints,
+                                   'init_height': float(base.init_height)}))
+    spec = load_robot(var)
+    assert spec.name == 'stiff' and spec.model_path == base.model_path
+    assert spec.actuator_kp_from_yaml and not base.actuator_kp_from_yaml
+    np.testing.assert_array_equal(spec.kp, 150.0)
+    np.testing.assert_array_equal(spec.kd, base.kd)
+    assert spec.joint_names == base.joint_names
+    m, m0 = build_model(spec), build_model(base)
+    np.testing.assert_array_equal(m.actuator_gainprm[:, 0], 150.0)
+    np.testing.assert_array_equal(m.actuator_biasprm[:, 1], -150.0)
+    np.testing.assert_array_equal(m.actuator_biasprm[:, 2], m0.actuator_biasprm[:, 2])
+    np.testing.assert_array_equal(m.dof_damping, m0.dof_damping)
+    np.testing.assert_array_equal(m.body_mass, m0.body_mass)
+    np.testing.assert_array_equal(m0.actuator_gainprm[:, 0], base.kp)   # base untouched
+    # a variant of a variant keeps the kp override; a base name works as well as a path
+    var2 = tmp_path / 'stiff_low.yaml'
+    var2.write_text(yaml.safe_dump({'base': 'stiff.yaml', 'fall_height': 0.1}))
+    s2 = load_robot(var2)
+    assert s2.actuator_kp_from_yaml and s2.fall_height == 0.1
+    np.testing.assert_array_equal(build_model(s2).actuator_gainprm[:, 0], 150.0)
+    var3 = tmp_path / 'named.yaml'
+    var3.write_text(yaml.safe_dump({'base': 'mini_cheetah'}))
+    assert load_robot(var3).joint_names == load_robot('mini_cheetah').joint_names
+
+
+def test_shipped_laikago_kp200_variant():
+    spec = load_robot('laikago_kp200')
+    base = load_robot('laikago')
+    assert spec.model_path == base.model_path and spec.actuator_kp_from_yaml
+    np.testing.assert_array_equal(spec.kp, 200.0)
+    np.testing.assert_array_equal(base.kp, 100.0)
+    for f in ('q_lower', 'q_upper', 'default_q', 'kd', 'torque_limit'):
+        np.testing.assert_array_equal(getattr(spec, f), getattr(base, f))
+
+
+def test_variant_errors_are_named(tmp_path):
+    base = load_robot('laikago')
+    bad = tmp_path / 'bad.yaml'
+    # model-held fields other than kp must still agree with the MJCF
+    bad.write_text(yaml.safe_dump({'base': str(base.source), 'kd': [1.0] * base.n_joints}))
+    with pytest.raises(RobotConfigError, match="field 'kd'"):
+        load_robot(bad)
+    bad.write_text(yaml.safe_dump({'base': 'bad.yaml'}))
+    with pytest.raises(RobotConfigError, match='own base'):
+        load_robot(bad)
+    a, b = tmp_path / 'a.yaml', tmp_path / 'b.yaml'
+    a.write_text(yaml.safe_dump({'base': 'b.yaml'}))
+    b.write_text(yaml.safe_dump({'base': 'a.yaml'}))
+    with pytest.raises(RobotConfigError, match='cycle'):
+        load_robot(a)
+    bad.write_text(yaml.safe_dump({'base': 'no_such_robot'}))
+    with pytest.raises(UnknownRobotError, match='known robots'):
+        load_robot(bad)
+    bad.write_text(yaml.safe_dump({'base': 3}))
+    with pytest.raises(RobotConfigError, match="field 'base'"):
+        load_robot(bad)
+    bad.write_text(yaml.safe_dump({'base': str(base.source), 'kp': [1.0] * 3}))
+    with pytest.raises(RobotConfigError, match="'kp'"):
+        load_robot(bad)
