@@ -118,6 +118,7 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
                    'RMS v_x < 0.25 m/s); see the table')
     card = [f'# {name} — SDAC policy', '', f'**Status:** {status}', '',
             f'- file: `{path.name}` (actor + observation normaliser, safetensors)',
+            _robot_line(name),
             f'- preset: `{info["preset"]}`, overrides: `{json.dumps(info["sdac_overrides"])}`',
             f'- task settings: `{json.dumps(info["task"])}`',
             f'- training: {info["steps"]:,d} env steps, '
@@ -133,6 +134,24 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
     (out_dir / f'{name}.md').write_text('\n'.join(card))
     print('\n'.join(card))
     return path
+
+
+def _robot_line(name: str) -> str:
+    """Card line naming the robot config, and for a variant (`base:`) what it overrides."""
+    import yaml
+
+    from sim_bridge.robot import load_robot
+    spec = load_robot(name)
+    raw = yaml.safe_load(spec.source.read_text()) or {}
+    line = (f'- robot: `{name}` (`config/robots/{spec.source.name}`, '
+            f'model `{spec.model_path.name}`)')
+    if 'base' in raw:
+        def value(v):
+            same = isinstance(v, list) and v and len(set(map(str, v))) == 1
+            return f'{v[0]} for every joint' if same else f'{v}'
+        changed = ', '.join(f'{k} = {value(raw[k])}' for k in raw if k != 'base')
+        line += f'; a variant of `{Path(str(raw["base"])).stem}` with {changed}'
+    return line
 
 
 @cli_errors('sdac-ship')
