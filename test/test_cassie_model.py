@@ -9,7 +9,6 @@ pose in the fleet; and it steps fast (primitive shapes).
 """
 from __future__ import annotations
 
-import time
 import warnings
 
 import mujoco
@@ -231,17 +230,15 @@ def test_stands_10_s_at_the_default_pose(spec):
     assert np.abs(s.base_lin_vel).max() < 0.01 and np.abs(s.joint_vel).max() < 0.05
 
 
-def test_steps_fast(spec, model):
-    """Raw mj_step rate while standing; the public model (meshes) ran about 6k steps/s."""
+def test_steps_cheaply(spec, model):
+    """Cheap to step (the public model's meshes ran about 6k steps/s): primitive geoms only
+    and few contacts while standing. The step rate itself is a benchmark
+    (`bench/bench_physics.py --robots cassie`), not a timed test."""
     m = model
+    assert m.nmesh == 0
     d = _standing_data(m, spec)
     d.ctrl[:] = spec.default_q
     for _ in range(200):
         mujoco.mj_step(m, d)
-    n = 2000
-    t0 = time.perf_counter()
-    for _ in range(n):
-        mujoco.mj_step(m, d)
-    rate = n / (time.perf_counter() - t0)
-    print(f'cassie: {rate:.0f} physics steps/s (mj_step, one thread)')
-    assert rate > 6000
+    assert 0 < d.ncon <= 4 * spec.n_legs           # feet on the ground, nothing else touching
+    assert m.nv <= 6 + spec.n_joints + 6           # no hidden passive linkage dofs
