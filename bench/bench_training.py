@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import shutil
 import time
 from pathlib import Path
 
@@ -127,9 +128,8 @@ def main() -> None:
                       num_envs=args.num_envs, num_threads=args.threads,
                       total_steps=10 ** 9, run_dir=str(run), resume=False, eval_every=20_000,
                       checkpoint_every=10 ** 6)
-    if (run / 'progress.csv').exists():
-        for f in run.iterdir():
-            f.unlink()
+    if (run / 'progress.csv').exists():       # a previous benchmark's run: start afresh
+        shutil.rmtree(run)
     trainer = Trainer(cfg)
     t0 = time.perf_counter()
     for row in trainer.iterate():
