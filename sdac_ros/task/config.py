@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from sim_bridge.robot import COMMAND_KEYS
+
 __all__ = ['TaskConfig', 'COST_NAMES']
 
 #: names of the K = 3 cost signals of eq. 20, in this order
@@ -94,9 +96,9 @@ class TaskConfig:
                 raise ValueError('command_focus_ranges must be a mapping {vx|vy|wz: [lo, hi]}, '
                                  f'got {self.command_focus_ranges!r}')
             for key, rng in self.command_focus_ranges.items():
-                if key not in ('vx', 'vy', 'wz'):
+                if key not in COMMAND_KEYS:
                     raise ValueError(f'command_focus_ranges: unknown command {key!r} '
-                                     "(expected 'vx', 'vy' or 'wz')")
+                                     f'(expected one of {COMMAND_KEYS})')
                 if (not isinstance(rng, (list, tuple)) or len(rng) != 2
                         or not float(rng[0]) <= float(rng[1])):
                     raise ValueError(f'command_focus_ranges[{key!r}] must be [lo, hi] with '
