@@ -29,7 +29,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a source checkout
 
-from sim_bridge.robot import RobotSpec, known_robots, load_robot  # noqa: E402
+from sim_bridge.robot import RobotSpec, known_robots, load_robot, model_spec  # noqa: E402
 from sim_bridge.simulator import BACKENDS, Fleet  # noqa: E402
 
 __all__ = ['raw_mujoco_rate', 'fleet_rate', 'fleet_rates', 'sway_targets', 'physics_section',
@@ -48,7 +48,7 @@ def sway_targets(spec: RobotSpec, num: int, k: int) -> np.ndarray:
 def raw_mujoco_rate(spec: RobotSpec, steps: int = 5000) -> tuple[float, float]:
     """Physics steps per wall second and per CPU second of a Python loop of mj_step on the
     plain model (standing pose with the sway targets)."""
-    m = mujoco.MjModel.from_xml_path(str(spec.model_path))
+    m = model_spec(spec).compile()   # the MJCF as the robot's YAML has it (a variant's kp)
     d = mujoco.MjData(m)
     jq = [m.jnt_qposadr[m.joint(j).id] for j in spec.joint_names]
     d.qpos[2] = spec.init_height

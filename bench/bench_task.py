@@ -32,7 +32,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a source checkout
 
 from sdac_ros.task import LocomotionEnv  # noqa: E402
-from sim_bridge.robot import known_robots, load_robot  # noqa: E402
+from sim_bridge.robot import known_robots, load_robot, model_spec  # noqa: E402
 
 #: half-width of the uniform random actions; 0: the standing pose, as in the raw loop
 ACTION_SCALE = 0.0
@@ -51,7 +51,7 @@ def _rate(fn, steps_per_call: int, seconds: float, clock=time.perf_counter) -> f
 
 def _raw_runner(spec):
     """A chunk of 500 mj_step calls on the plain MJCF, robot standing on its actuators."""
-    model = mujoco.MjModel.from_xml_path(str(spec.model_path))
+    model = model_spec(spec).compile()   # the MJCF as the robot's YAML has it (a variant's kp)
     data = mujoco.MjData(model)
     data.qpos[2] = spec.init_height
     adr = [model.jnt_qposadr[model.joint(n).id] for n in spec.joint_names]
