@@ -196,3 +196,24 @@ def test_candidates_keep_the_k_best_safe_evaluations(tmp_path, monkeypatch):
     assert [f.name for f in files] == ['policy_000003000.safetensors',
                                        'policy_000005000.safetensors']
     assert [Policy.from_file(f).info['eval_rms_vx'] for f in files] == [0.4, 0.35]
+
+
+def test_without_random_start_the_first_update_waits_for_a_full_segment(tmp_path):
+    # 4 robots, an update every 100 steps (25 per robot) but segments of 50 steps per robot:
+    # the first update can only come at 200 steps; before, maybe_update must not raise
+    sdac = dict(TINY_SDAC, random_start_steps=0, segment_length=50)
+    cfg = TrainConfig(robot='mini_cheetah', num_envs=4, num_threads=1, total_steps=400,
+                      run_dir=str(tmp_path / 'r'), seed=3, eval_every=0, sdac=sdac,
+                      task={'episode_length': 50}, resume=False)
+    trainer = Trainer(cfg)
+    rows = run(trainer)
+    assert trainer.updates > 0
+    assert min(r['steps'] for r in rows) >= 4 * 50
+
+
+def test_zero_head_gain_starts_from_the_reference_pose(tmp_path):
+    from sdac_ros.agent.networks import Actor
+    actor = Actor(7, 3, (16, 16), init_log_std=-5.0, head_gain=0.0)
+    mean, log_std = actor.dist_params(10.0 * torch.randn(32, 7))
+    assert torch.equal(mean, torch.zeros_like(mean))
+    torch.testing.assert_close(log_std, torch.full_like(log_std, -5.0))

@@ -64,6 +64,12 @@ class SDACConfig:
     """Upper clamp of the actor's pre-tanh log standard deviation."""
     init_log_std: float = 0.0
     """Bias of the log-std head at initialisation (σ = e^init_log_std before tanh)."""
+    actor_head_gain: float = 0.01
+    """Factor on the initial weights of the policy head (μ and log σ outputs). 0.01 gives a
+    near-zero mean; 0 gives μ ≡ 0 at the start, so the first episodes run the reference pose
+    exactly: for a fragile robot (Cassie) the small random μ of 0.01 on the cold-start
+    normalised observations (clipped at ±10 while the running variance is ~0) already makes
+    every robot fall, and the cost critics' first data are all falls."""
     trust_region_eps: float = 0.001
     """Trust-region size ε: ½ xᵀHx ≤ ε (KL)."""
     cg_iters: int = 10
@@ -184,6 +190,8 @@ class SDACConfig:
         need(self.grad_clip > 0, f'grad_clip must be > 0, got {self.grad_clip}')
         need(self.log_std_min < self.log_std_max,
              f'log_std_min ({self.log_std_min}) must be < log_std_max ({self.log_std_max})')
+        need(self.actor_head_gain >= 0,
+             f'actor_head_gain must be >= 0, got {self.actor_head_gain}')
         need(self.log_std_min <= self.init_log_std <= self.log_std_max,
              f'init_log_std must lie in [log_std_min, log_std_max], got {self.init_log_std}')
         need(self.cg_iters >= 1, f'cg_iters must be >= 1, got {self.cg_iters}')

@@ -55,7 +55,7 @@ class Actor(nn.Module):
 
     def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...] = (512, 512),
                  log_std_min: float = -20.0, log_std_max: float = 2.0,
-                 init_log_std: float = 0.0) -> None:
+                 init_log_std: float = 0.0, head_gain: float = 0.01) -> None:
         super().__init__()
         self.obs_dim, self.act_dim = int(obs_dim), int(act_dim)
         self.hidden = tuple(int(h) for h in hidden)
@@ -68,8 +68,9 @@ class Actor(nn.Module):
         self.trunk = nn.Sequential(*layers)
         self.head = nn.Linear(width, 2 * self.act_dim)        # → [μ, log σ]
         with torch.no_grad():
-            # near-zero mean and a state-independent σ at the start (policy-head gain 0.01)
-            self.head.weight.mul_(0.01)
+            # near-zero (head_gain 0.01) or zero (0) mean and a state-independent σ at the
+            # start: head weights × head_gain, μ bias 0, log σ bias init_log_std
+            self.head.weight.mul_(float(head_gain))
             self.head.bias.zero_()
             self.head.bias[self.act_dim:] = float(init_log_std)
 

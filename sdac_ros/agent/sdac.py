@@ -105,7 +105,7 @@ class SDAC:
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(cfg.seed)
             self.actor = Actor(obs_dim, act_dim, cfg.actor_hidden, cfg.log_std_min,
-                               cfg.log_std_max, cfg.init_log_std)
+                               cfg.log_std_max, cfg.init_log_std, cfg.actor_head_gain)
             n_out = cfg.n_atoms if cfg.distributional else 1
             self.critics = QuantileCritics(obs_dim, act_dim, self.num_signals, cfg.n_critics,
                                            n_out, cfg.critic_hidden)

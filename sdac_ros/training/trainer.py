@@ -273,8 +273,7 @@ class Trainer:
                 obs = res.obs
                 self.steps += n
                 self.steps_since_update += n
-                if (self.steps_since_update >= self.sdac_cfg.update_every
-                        and self.steps >= self.sdac_cfg.random_start_steps):
+                if self._update_due(self.sdac_cfg.random_start_steps):
                     self.steps_since_update = 0
                     stats = self.agent.update()
                     self.updates += 1
@@ -396,9 +395,16 @@ class Trainer:
         self.steps += n
         self.steps_since_update += n
 
+    def _update_due(self, min_steps: int) -> bool:
+        """An update is due every `update_every` steps once `min_steps` are collected and one
+        replay stream holds a full segment (with random_start_steps = 0 the first
+        `update_every` steps of a large fleet are shorter than a segment per robot)."""
+        return (self.steps_since_update >= self.sdac_cfg.update_every
+                and self.steps >= min_steps
+                and self.agent.replay.can_sample(self.sdac_cfg.segment_length))
+
     def maybe_update(self) -> dict[str, Any] | None:
-        if (self.steps_since_update < self.sdac_cfg.update_every
-                or self.steps < min(self.sdac_cfg.random_start_steps, self.sdac_cfg.batch_size)):
+        if not self._update_due(min(self.sdac_cfg.random_start_steps, self.sdac_cfg.batch_size)):
             return None
         t0 = time.perf_counter()
         self.steps_since_update = 0
