@@ -217,3 +217,39 @@ def test_zero_head_gain_starts_from_the_reference_pose(tmp_path):
     mean, log_std = actor.dist_params(10.0 * torch.randn(32, 7))
     assert torch.equal(mean, torch.zeros_like(mean))
     torch.testing.assert_close(log_std, torch.full_like(log_std, -5.0))
+
+
+def test_recipe_yaml_inherits_its_base_and_merges_sdac_and_task(tmp_path):
+    (tmp_path / 'base.yaml').write_text(
+        'robot: mini_cheetah\nseed: 4\nsdac: {critic_epochs: 5, update_every: 1000}\n'
+        'task: {use_trajectory_generator: true, foot_lift_height: 0.05}\n')
+    (tmp_path / 'recipe.yaml').write_text(
+        'base: base.yaml\nrobot: cassie\nsdac: {update_every: 2000, risk_level: 0.5}\n'
+        'task: {foot_lift_height: 0.01}\n')
+    cfg = TrainConfig.from_yaml(tmp_path / 'recipe.yaml', seed=None, total_steps=10)
+    assert (cfg.robot, cfg.seed, cfg.total_steps) == ('cassie', 4, 10)
+    assert cfg.sdac == {'critic_epochs': 5, 'update_every': 2000, 'risk_level': 0.5}
+    assert cfg.task == {'use_trajectory_generator': True, 'foot_lift_height': 0.01}
+    (tmp_path / 'loop.yaml').write_text('base: loop.yaml\n')
+    with pytest.raises(ValueError, match='base cycle'):
+        TrainConfig.from_yaml(tmp_path / 'loop.yaml')
+    (tmp_path / 'bad.yaml').write_text('base: base.yaml\nbogus: 1\n')
+    with pytest.raises(KeyError, match='bogus'):
+        TrainConfig.from_yaml(tmp_path / 'bad.yaml')
+
+
+@pytest.mark.parametrize('name', ['train.yaml', 'train_laikago.yaml', 'train_cassie.yaml'])
+def test_shipped_training_recipes_are_valid(name):
+    from sdac_ros.task import TaskConfig
+    from sdac_ros.training.trainer import build_sdac_config
+    from sim_bridge.paths import config_dir
+    from sim_bridge.robot import load_robot
+
+    cfg = TrainConfig.from_yaml(config_dir() / name)
+    load_robot(cfg.robot)
+    build_sdac_config(cfg)               # raises on an unknown or invalid SDAC field
+    TaskConfig(**cfg.task)               # raises on an unknown or invalid task field
+    if name != 'train.yaml':
+        base = TrainConfig.from_yaml(config_dir() / 'train.yaml')
+        assert cfg.num_envs == base.num_envs
+        assert cfg.sdac['critic_epochs'] == base.sdac['critic_epochs']   # inherited

@@ -86,13 +86,44 @@ class TrainConfig:
 
     @classmethod
     def from_yaml(cls, path: str | Path, **overrides: Any) -> 'TrainConfig':
-        path = Path(path)
-        with open(path) as f:
-            values = yaml.safe_load(f) or {}
-        if not isinstance(values, dict):
-            raise ValueError(f'{path}: expected a mapping of training fields')
+        """Fields of a training YAML, then `overrides` (None = keep the file's value).
+
+        A recipe YAML may name `base: <file>` (relative to itself): it inherits every field
+        of that file, its own fields replace the base's, and its `sdac` and `task` mappings
+        are merged key by key into the base's (config/train_cassie.yaml is an example).
+        """
+        values = _read_train_yaml(Path(path), ())
         values.update({k: v for k, v in overrides.items() if v is not None})
         return cls.from_dict(values, source=str(path))
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
+
+
+#: training-YAML fields that a recipe merges key by key into its base's
+_MERGED_FIELDS = ('sdac', 'task')
+
+
+def _read_train_yaml(path: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
+    """The mapping of a training YAML with its `base:` chain resolved (cycles are an error)."""
+    path = path.resolve()
+    if path in seen:
+        raise ValueError(f'{path}: base cycle ({" -> ".join(str(p) for p in (*seen, path))})')
+    with open(path) as f:
+        values = yaml.safe_load(f) or {}
+    if not isinstance(values, dict):
+        raise ValueError(f'{path}: expected a mapping of training fields')
+    base = values.pop('base', None)
+    if base is None:
+        return values
+    if not isinstance(base, str):
+        raise ValueError(f'{path}: base must be a file name, got {base!r}')
+    merged = _read_train_yaml(path.parent / base, (*seen, path))
+    for key, value in values.items():
+        if key in _MERGED_FIELDS and isinstance(value, dict):
+            if not isinstance(merged.get(key, {}), dict):
+                raise ValueError(f'{path}: {key} of the base is not a mapping')
+            merged[key] = {**(merged.get(key) or {}), **value}
+        else:
+            merged[key] = value
+    return merged
