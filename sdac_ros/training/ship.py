@@ -90,6 +90,7 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
             'updates': trainer.get('updates'), 'wall_time_s': trainer.get('elapsed'),
             'seed': train_cfg.get('seed'), 'machine': _machine(),
             'shipped': datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}
+    picked = best_file is not None               # a kept policy file named by the caller
     if best and best_file is None:
         best_file = run_dir / 'best_policy.safetensors'
     best = best_file is not None                 # the card names what was shipped
@@ -123,7 +124,9 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
             f'- task settings: `{json.dumps(info["task"])}`',
             f'- training: {info["steps"]:,d} env steps, '
             f'{(info["wall_time_s"] or 0) / 3600:.2f} h wall time'
-            + (' (best evaluation of the run)' if best else f', {info["updates"]} updates'),
+            + ((f' (the policy kept at that evaluation, `{best_file.name}`)' if picked
+                else ' (best evaluation of the run)') if best
+               else f', {info["updates"]} updates'),
             *_lineage_lines(trainer),
             f'- machine: {info["machine"]}', f'- seed: {info["seed"]}',
             f'- shipped: {info["shipped"]}', '',
