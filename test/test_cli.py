@@ -54,7 +54,8 @@ def test_ship_a_kept_policy_file_of_the_run(run_dir, tmp_path):
     Policy.from_tensors(tensors, info={'steps': 100}).save(kept)
     path = ship(run_dir, tmp_path / 'out', episodes=1, heldout_seeds=(), best_file=kept)
     card = (tmp_path / 'out' / 'mini_cheetah.md').read_text()
-    assert 'training: 100 env steps' in card and 'best evaluation of the run' in card
+    assert 'training: 100 env steps' in card
+    assert 'the policy kept at that evaluation, `kept.safetensors`' in card
     obs = np.random.default_rng(0).normal(size=(3, 119)).astype(np.float32)
     np.testing.assert_array_equal(Policy.from_file(path).act(obs, deterministic=True),
                                   Policy.from_file(kept).act(obs, deterministic=True))
