@@ -75,9 +75,11 @@ def test_warm_start_branches_a_run_with_new_settings(tmp_path):
     run(source)
     cfg = tiny(tmp_path / 'branch', 4 * 4 * 50, init_from=str(tmp_path / 'src'))
     cfg.sdac['critic_minibatch'] = 50                       # a changed, non-architecture field
+    cfg.sdac['cost_limits'] = [0.005, 0.005, 0.4]           # a tighter training limit
     branch = Trainer(cfg)
     assert branch.steps == source.steps and branch.updates == source.updates
     assert branch.agent.cfg.critic_minibatch == 50
+    assert branch.agent.cfg.cost_limits == (0.005, 0.005, 0.4)
     assert branch.lineage == [{'from': str(tmp_path / 'src' / 'checkpoint.safetensors'),
                                'steps': 400, 'preset': 'fast',
                                'sdac': {**TINY_SDAC, 'actor_hidden': [16, 16],

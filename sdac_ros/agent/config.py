@@ -18,8 +18,10 @@ from typing import Any
 __all__ = ['SDACConfig', 'PRESETS', 'ARCHITECTURE_FIELDS']
 
 #: fields that fix tensor shapes: a checkpoint can only be restored into a matching config
+#: (the number of cost signals is checked with the dims; the limits' values are a setting a
+#: warm start may change, e.g. a tighter training limit than the task's)
 ARCHITECTURE_FIELDS = ('actor_hidden', 'critic_hidden', 'n_critics', 'n_atoms', 'distributional',
-                       'replay_size', 'cost_limits')
+                       'replay_size')
 
 
 @dataclass
