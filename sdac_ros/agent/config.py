@@ -68,10 +68,10 @@ class SDACConfig:
     """Bias of the log-std head at initialisation (σ = e^init_log_std before tanh)."""
     actor_head_gain: float = 0.01
     """Factor on the initial weights of the policy head (μ and log σ outputs). 0.01 gives a
-    near-zero mean; 0 gives μ ≡ 0 at the start, so the first episodes run the reference pose
-    exactly: for a fragile robot (Cassie) the small random μ of 0.01 on the cold-start
-    normalised observations (clipped at ±10 while the running variance is ~0) already makes
-    every robot fall, and the cost critics' first data are all falls."""
+    near-zero mean; 0 gives μ ≡ 0 at the start, so that with `random_start_steps: 0` the
+    first episodes run the reference pose exactly (plus the σ noise): the recipes of the
+    fragile robots (config/train_cassie.yaml) use it so that the cost critics' first data
+    are not falls."""
     trust_region_eps: float = 0.001
     """Trust-region size ε: ½ xᵀHx ≤ ε (KL)."""
     cg_iters: int = 10
