@@ -121,9 +121,10 @@ def _read_train_yaml(path: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
     merged = _read_train_yaml(path.parent / base, (*seen, path))
     for key, value in values.items():
         if key in _MERGED_FIELDS and isinstance(value, dict):
-            if not isinstance(merged.get(key, {}), dict):
+            inherited = merged.get(key) or {}       # an empty `sdac:` in YAML reads as None
+            if not isinstance(inherited, dict):
                 raise ValueError(f'{path}: {key} of the base is not a mapping')
-            merged[key] = {**(merged.get(key) or {}), **value}
+            merged[key] = {**inherited, **value}
         else:
             merged[key] = value
     return merged
