@@ -103,7 +103,7 @@ def test_random_start_then_actor():
 @pytest.mark.parametrize('over', [
     {}, {'distributional': False}, {'surrogate': 'v'}, {'surrogate': 'v', 'distributional': False},
     {'risk': 'cvar', 'risk_level': 0.5}, {'risk_level': 0.25}, {'entropy': 'adaptive'},
-    {'critic_minibatch': 100},
+    {'critic_minibatch': 100}, {'policy_states': 300}, {'policy_states': 300, 'surrogate': 'v'},
 ])
 def test_update_runs_for_every_variant(over):
     agent = filled_agent(**over)
@@ -124,6 +124,32 @@ def test_update_runs_for_every_variant(over):
     if stats['line_search/accepted']:
         assert stats['kl'] <= 1.5 * agent.cfg.trust_region_eps
         assert stats['kl'] > 0
+
+
+def test_policy_states_feed_the_policy_step_independent_replay_states():
+    agent = filled_agent(policy_states=321)
+    seen = {}
+    original = agent._policy_step
+
+    def spy(obs_n, action, mu_logp):
+        seen['shapes'] = (tuple(obs_n.shape), tuple(action.shape), tuple(mu_logp.shape))
+        seen['obs'] = obs_n.clone()
+        return original(obs_n, action, mu_logp)
+
+    agent._policy_step = spy
+    agent.update()
+    assert seen['shapes'] == ((321, OBS), (321, ACT), (321,))
+    # normalised stored states: each row is one of the replay's states, normalised
+    stored = agent.normalizer.normalize(agent.replay.data['obs'].reshape(-1, OBS))
+    dist = torch.cdist(seen['obs'], stored,
+                       compute_mode='donot_use_mm_for_euclid_dist').min(dim=1).values
+    assert float(dist.max()) < 1e-5
+    agent = filled_agent()                                  # 0: the segment batch
+    agent._policy_step = spy
+    agent.update()
+    assert seen['shapes'][0] == (agent.cfg.batch_size, OBS)
+    with pytest.raises(ValueError, match='policy_states'):
+        small_config(policy_states=-1)
 
 
 def test_adaptive_entropy_moves_beta_towards_target():

@@ -70,6 +70,29 @@ def test_gap_marks_truncation():
                                   [0, 0, 0, 1, 0, 0, 0, 0])
 
 
+def test_independent_transitions_cover_every_stored_step_uniformly():
+    buf = ReplayBuffer(2, 1, 1, capacity=30, num_streams=3)    # 10 steps per stream
+    for t in range(25):
+        buf.add(np.arange(3), **step_arrays(3, t, np.arange(3)))
+    buf.add_segment(0, step_arrays(3, np.arange(25, 28), [0] * 3))   # stream 0 runs ahead
+    draw = buf.sample_transitions(30_000, ('reward', 'obs'), torch.Generator().manual_seed(3))
+    assert draw['obs'].shape == (30_000, 2) and draw['reward'].shape == (30_000,)
+    r = draw['reward'].numpy()
+    stream, t = np.floor(r / 1000), r % 1000
+    # only the 10 newest steps of each stream survive the wrap; every one is drawn, evenly
+    for s, newest in ((0, 27), (1, 24), (2, 24)):
+        ts = t[stream == s]
+        assert set(np.unique(ts)) == set(range(newest - 9, newest + 1))
+        counts = np.bincount(ts.astype(int) - (newest - 9), minlength=10)
+        assert counts.min() > 700 and counts.max() < 1300       # ≈ 1000 each
+    with pytest.raises(ValueError, match='n must be'):
+        buf.sample_transitions(0)
+    with pytest.raises(ValueError, match='unknown keys'):
+        buf.sample_transitions(5, ('obs', 'nope'))
+    with pytest.raises(ValueError, match='empty'):
+        ReplayBuffer(2, 1, 1, capacity=10).sample_transitions(5)
+
+
 def test_bad_input():
     buf = ReplayBuffer(2, 1, 1, capacity=10, num_streams=2)
     arrays = step_arrays(2, 0, [0, 1])

@@ -81,6 +81,14 @@ class SDACConfig:
     fisher_subsample: float = 0.1
     """Fraction of the batch's states used for Fisher-vector products (1.0 = public code:
     whole batch); g and b_k always use the whole batch."""
+    policy_states: int = 0
+    """States for the policy step (surrogates J and F_k, their gradients, Fisher products and
+    the line search), drawn independently and uniformly from the whole replay with their
+    stored actions and log μ; 0 = the update's segment batch (the public code). The mixture
+    risk mean + σ_α·std over a segment batch jumps when the batch happens to hold a segment
+    of a fallen robot (at α = 0.5 one such segment of 40 moves F_k by about d_k), so the step
+    kind depends on the draw; independent states average over every episode in the replay.
+    The critics still learn on the segment batch (TD(λ) needs contiguous segments)."""
     line_search_decay: float = 0.8
     """Backtracking factor of the line search."""
     line_search_max_iters: int = 10
@@ -198,6 +206,7 @@ class SDACConfig:
              f'init_log_std must lie in [log_std_min, log_std_max], got {self.init_log_std}')
         need(self.cg_iters >= 1, f'cg_iters must be >= 1, got {self.cg_iters}')
         need(self.cg_damping >= 0, f'cg_damping must be >= 0, got {self.cg_damping}')
+        need(self.policy_states >= 0, f'policy_states must be >= 0, got {self.policy_states}')
         need(0.0 < self.fisher_subsample <= 1.0,
              f'fisher_subsample must be in (0, 1], got {self.fisher_subsample}')
         need(0.0 < self.line_search_decay < 1.0,

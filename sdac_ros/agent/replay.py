@@ -183,6 +183,26 @@ class ReplayBuffer:
         s_idx2 = s_t[:, None].expand_as(t_idx)
         return SegmentBatch(**{k: self.data[k][s_idx2, t_idx] for k in FIELDS})
 
+    def sample_transitions(self, n: int, keys: tuple[str, ...] = ('obs', 'action', 'mu_logp'),
+                           generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
+        """n transitions drawn independently and uniformly (with replacement) over every stored
+        step of every stream; returns CPU tensors {key: (n, ...)}."""
+        n = int(n)
+        if n < 1:
+            raise ValueError(f'sample_transitions: n must be >= 1, got {n}')
+        unknown = [k for k in keys if k not in self.data]
+        if unknown:
+            raise ValueError(f'sample_transitions: unknown keys {unknown}; expected {list(FIELDS)}')
+        cum = torch.cumsum(self.size, 0)
+        total = int(cum[-1])
+        if total == 0:
+            raise ValueError('sample_transitions: the replay is empty')
+        draw = torch.randint(total, (n,), generator=generator)
+        s_idx = torch.searchsorted(cum, draw, right=True)
+        offset = draw - (cum[s_idx] - self.size[s_idx])            # logical, from the oldest
+        t_idx = (self.ptr[s_idx] - self.size[s_idx] + offset) % self.stream_capacity
+        return {k: self.data[k][s_idx, t_idx] for k in keys}
+
     # --- persistence ------------------------------------------------------------------------
     def state_tensors(self, prefix: str) -> dict[str, torch.Tensor]:
         out = {f'{prefix}{k}': v for k, v in self.data.items()}

@@ -2,6 +2,7 @@
 
 One update (every `update_every` environment steps):
 1. sample a batch: the latest steps + random contiguous replay segments, (B, L, ...);
+   (the policy step may instead use `policy_states` independent replay states);
 2. TD(λ) target distributions (Algorithm 1) for all K + 1 signals, with target atoms
    Z(s_{t+1}, a' ~ π) from the current critics (both critics pooled) and ρ_t = π/μ;
 3. critic epochs: quantile regression (pinball) of the M atoms against the M' target atoms
@@ -354,7 +355,14 @@ class SDAC:
             stats[f'critic_loss/{name}'] = float(losses[i]) if losses is not None else math.nan
 
         # (4) policy step; (5) entropy coefficient --------------------------------------------
-        stats.update(self._policy_step(obs_n, action, flat(batch.mu_logp)))
+        if cfg.policy_states > 0:
+            # independent replay states: a low-variance F_k (see SDACConfig.policy_states)
+            draw = self.replay.sample_transitions(cfg.policy_states, generator=self._gen)
+            draw = {k: v.to(self.device) for k, v in draw.items()}
+            stats.update(self._policy_step(self.normalizer.normalize(draw['obs']),
+                                           draw['action'], draw['mu_logp']))
+        else:
+            stats.update(self._policy_step(obs_n, action, flat(batch.mu_logp)))
         self._sync()
         t_policy = time.perf_counter()
         stats['time/policy'] = t_policy - t_critic
