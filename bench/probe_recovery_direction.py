@@ -36,6 +36,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--states', type=int, default=4000)
     p.add_argument('--episodes', type=int, default=20)
     p.add_argument('--seeds', default='12345,7')
+    p.add_argument('--fisher-subsample', type=float, default=None,
+                   help="override the run's fisher_subsample (1.0: every state)")
     args = p.parse_args(argv)
     if not Path(args.checkpoint).is_file():
         print(f'probe_recovery_direction: no checkpoint at {args.checkpoint}', file=sys.stderr)
@@ -54,6 +56,8 @@ def main(argv: list[str] | None = None) -> int:
 
     agent = SDAC.load(args.checkpoint, device='cpu')
     cfg = agent.cfg
+    if args.fisher_subsample is not None:
+        cfg.fisher_subsample = args.fisher_subsample
     for q in agent.critics.parameters():
         q.requires_grad_(False)
     draw = agent.replay.sample_transitions(args.states, generator=agent._gen)
@@ -66,7 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     step = tr.policy_direction(sur.g, sur.B, sur.F0, d, hvp, cfg.trust_region_eps, cfg.zeta,
                                cfg.cg_iters)
     print(f'{args.checkpoint}: step kind {step.kind}, F0 {np.round(sur.F0, 2).tolist()}, '
-          f'd {np.round(d, 2).tolist()}, ε {cfg.trust_region_eps}')
+          f'd {np.round(d, 2).tolist()}, ε {cfg.trust_region_eps}, Fisher on '
+          f'{cfg.fisher_subsample:.0%} of the states')
     x = step.direction.detach()
     params = list(agent.actor.parameters())
     print(f'{"t":>5} {"KL":>7}  {"critic F_k":<24} | {"fall":>5} {"RMS v_x":>7}  cost rates')
