@@ -1,8 +1,10 @@
 # Training recipe for Cassie: config/train.yaml with the settings below (fields here replace
 # train.yaml's; `sdac` and `task` are merged key by key). Run: sdac-train --config
 # config/train_cassie.yaml. Why each setting (records in docs/sessions/):
-# - Cassie survives only tiny joint-target noise open loop (bench/probe_gait.py: 1 cm foot
-#   lift and σ = 0.005 → no fall; σ = 0.01 → half fall), so σ is capped at e^-5.3;
+# - Cassie survives only tiny joint-target noise open loop, so σ is capped at e^-5.3
+#   (bench/probe_gait.py on the 1 cm foot lift: 8 robots at σ = 0.005 → no fall, σ = 0.01
+#   → half fall; session 8 with 16 robots: 25 % fall at 0.005, 31 % at 0.01, 56 % at 0.02:
+#   even this cap leaves the policy to learn balance from the start);
 # - a 1 cm reference foot lift steps in place within every limit (contact timing 0.23 < 0.4,
 #   no fall), where the standing pose violates contact timing (0.50) and ≥ 2 cm lifts fall;
 # - no uniform random start and a zero policy head: the first episodes run that reference
