@@ -15,7 +15,8 @@ presets:
   # and torch share 2 cores; oversubscribed BLAS threads were 2x slower here), and a small
   # initial policy std (σ = e^-3 before tanh): with a_f·(upper − lower) joint offsets,
   # σ = 1 exploration makes every robot fall and the trust region then needs hundreds of
-  # recovery steps just to shrink σ.
+  # recovery steps just to shrink σ. The Fisher on a 10 % subsample makes the step
+  # direction noisier (session 8), at a seventh of the cost.
   fast:
     actor_hidden: [256, 256]
     critic_hidden: [256, 256]
@@ -26,3 +27,4 @@ presets:
     update_every: 2000
     init_log_std: -3.0
     torch_threads: 1
+    fisher_subsample: 0.1   # Fisher-vector products on 10 % of the batch (paper: all)

@@ -78,9 +78,12 @@ class SDACConfig:
     """Conjugate-gradient iterations for H⁻¹v."""
     cg_damping: float = 0.01
     """Damping added to the Fisher-vector product."""
-    fisher_subsample: float = 0.1
+    fisher_subsample: float = 1.0
     """Fraction of the batch's states used for Fisher-vector products (1.0 = public code:
-    whole batch); g and b_k always use the whole batch."""
+    whole batch); g and b_k always use the whole batch. The fast preset uses 0.1, which is
+    7-9x cheaper but makes the step direction H⁻¹(…) noisy: on a Laikago checkpoint the
+    mean pairwise cosine of the directions from independent draws was 0.24 at 0.1 and 0.85
+    at 1.0 (session 8), with no change in the training course in two A/B runs."""
     policy_states: int = 0
     """States for the policy step (surrogates J and F_k, their gradients, Fisher products and
     the line search), drawn independently and uniformly from the whole replay with their
@@ -382,5 +385,6 @@ PRESETS: dict[str, dict[str, Any]] = {
         'batch_size': 4_000,
         'latest_steps': 1_000,
         'segment_length': 100,
+        'fisher_subsample': 0.1,
     },
 }
