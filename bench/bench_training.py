@@ -4,8 +4,9 @@ Prints, for the fast and paper presets and the default schedule (fast + the `sda
 overrides of config/train.yaml): environment steps per second collected by the fleet with
 the actor in the loop, seconds per SDAC update (one update on a replay filled from the
 fleet), and their ratios; then the wall time to the first evaluation that meets every cost
-limit — by training the fast preset until it does (`--train-minutes` caps it), or, for
-existing runs (`--from-run DIR`, repeatable), the training time to each tracking level.
+limit, by training the fast preset until it does (`--train-minutes` caps it). With
+`--from-run DIR` (repeatable) it measures and trains nothing and prints, for those existing
+runs, the training time to each tracking level.
 
     python bench/bench_training.py [--robot mini_cheetah] [--train-minutes 60]
                                    [--from-run DIR ...] [--skip-paper]
@@ -81,10 +82,24 @@ def main() -> None:
     p.add_argument('--threads', type=int, default=2)
     p.add_argument('--train-minutes', type=float, default=60.0)
     p.add_argument('--from-run', action='append', default=[],
-                   help="read this run's eval.csv instead of training (repeatable: runs are "
-                        'compared by the training time to each tracking level)')
+                   help="read this run's eval.csv instead of measuring and training "
+                        '(repeatable: runs are compared by the training time to each '
+                        'tracking level)')
     p.add_argument('--skip-paper', action='store_true')
     args = p.parse_args()
+    if args.from_run:
+        levels = [float('inf'), 0.8, 0.6, 0.5, 0.4, 0.3, 0.25]
+        print('training time to the first evaluation within every limit, no fall, and '
+              'RMS v_x <= level:')
+        print('run'.ljust(28) + ''.join(('any' if lv == float('inf') else f'{lv:.2f}').rjust(10)
+                                        for lv in levels))
+        for run_dir in args.from_run:
+            cells = []
+            for lv in levels:
+                found = first_feasible_from_csv(Path(run_dir) / 'eval.csv', lv)
+                cells.append(f'{found[0] / 60:.0f} min' if found else '—')
+            print(str(run_dir).ljust(28) + ''.join(c.rjust(10) for c in cells))
+        return
     fast_sdac = {'update_every': 2000, 'latest_steps': 2000, 'init_log_std': -3.0}
     rows = []
     default_sdac = {**fast_sdac, **default_sdac_overrides()}
@@ -110,19 +125,6 @@ def main() -> None:
     f, d = by['fast'], by['default']
     print(f'default / fast: policy updates per second of training '
           f'{(d[4] / d[3]) / (f[4] / f[3]):.2f}x, env steps per second {d[4] / f[4]:.2f}x')
-    if args.from_run:
-        levels = [float('inf'), 0.8, 0.6, 0.5, 0.4, 0.3, 0.25]
-        print('training time to the first evaluation within every limit, no fall, and '
-              'RMS v_x <= level:')
-        print('run'.ljust(28) + ''.join(('any' if lv == float('inf') else f'{lv:.2f}').rjust(10)
-                                        for lv in levels))
-        for run_dir in args.from_run:
-            cells = []
-            for lv in levels:
-                found = first_feasible_from_csv(Path(run_dir) / 'eval.csv', lv)
-                cells.append(f'{found[0] / 60:.0f} min' if found else '—')
-            print(str(run_dir).ljust(28) + ''.join(c.rjust(10) for c in cells))
-        return
     run = Path('runs/bench_training')
     cfg = TrainConfig(robot=args.robot, preset='fast', sdac=fast_sdac, task=FAST_TASK,
                       num_envs=args.num_envs, num_threads=args.threads,
