@@ -144,6 +144,14 @@ def test_policy_states_feed_the_policy_step_independent_replay_states():
     dist = torch.cdist(seen['obs'], stored,
                        compute_mode='donot_use_mm_for_euclid_dist').min(dim=1).values
     assert float(dist.max()) < 1e-5
+    agent = filled_agent(policy_states=321, policy_window=40)   # 10 newest steps per stream
+    agent._policy_step = spy
+    agent.update()
+    newest = agent.normalizer.normalize(
+        agent.replay.data['obs'][:, agent.replay.size[0] - 10:agent.replay.size[0]].reshape(-1, OBS))
+    dist = torch.cdist(seen['obs'], newest,
+                       compute_mode='donot_use_mm_for_euclid_dist').min(dim=1).values
+    assert float(dist.max()) < 1e-5
     agent = filled_agent()                                  # 0: the segment batch
     agent._policy_step = spy
     agent.update()

@@ -85,6 +85,17 @@ def test_independent_transitions_cover_every_stored_step_uniformly():
         assert set(np.unique(ts)) == set(range(newest - 9, newest + 1))
         counts = np.bincount(ts.astype(int) - (newest - 9), minlength=10)
         assert counts.min() > 700 and counts.max() < 1300       # ≈ 1000 each
+    # only each stream's 4 newest steps
+    r = buf.sample_transitions(4_000, ('reward',), torch.Generator().manual_seed(4),
+                               newest=4)['reward'].numpy()
+    stream, t = np.floor(r / 1000), r % 1000
+    for s, newest in ((0, 27), (1, 24), (2, 24)):
+        assert set(np.unique(t[stream == s])) == set(range(newest - 3, newest + 1))
+    big = buf.sample_transitions(3_000, ('reward',), torch.Generator().manual_seed(5),
+                                 newest=1_000)['reward'].numpy()   # more than stored: all
+    assert len(np.unique(big)) == 30
+    with pytest.raises(ValueError, match='newest'):
+        buf.sample_transitions(5, newest=0)
     with pytest.raises(ValueError, match='n must be'):
         buf.sample_transitions(0)
     with pytest.raises(ValueError, match='unknown keys'):

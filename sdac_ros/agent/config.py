@@ -92,6 +92,12 @@ class SDACConfig:
     of a fallen robot (at α = 0.5 one such segment of 40 moves F_k by about d_k), so the step
     kind depends on the draw; independent states average over every episode in the replay.
     The critics still learn on the segment batch (TD(λ) needs contiguous segments)."""
+    policy_window: int = 0
+    """With policy_states > 0: draw them from the newest `policy_window` steps of the replay
+    only (split evenly across the streams, like replay_size); 0 = the whole replay. F_k then
+    measures the recent policies' states: a whole-replay F stays above d for as long as the
+    replay remembers old falls (100 k steps ≈ 100 updates), and recovery steps go on that long
+    in one direction, far past where the critics' data reach (session 8)."""
     line_search_decay: float = 0.8
     """Backtracking factor of the line search."""
     line_search_max_iters: int = 10
@@ -210,6 +216,7 @@ class SDACConfig:
         need(self.cg_iters >= 1, f'cg_iters must be >= 1, got {self.cg_iters}')
         need(self.cg_damping >= 0, f'cg_damping must be >= 0, got {self.cg_damping}')
         need(self.policy_states >= 0, f'policy_states must be >= 0, got {self.policy_states}')
+        need(self.policy_window >= 0, f'policy_window must be >= 0, got {self.policy_window}')
         need(0.0 < self.fisher_subsample <= 1.0,
              f'fisher_subsample must be in (0, 1], got {self.fisher_subsample}')
         need(0.0 < self.line_search_decay < 1.0,

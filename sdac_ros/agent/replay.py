@@ -184,22 +184,28 @@ class ReplayBuffer:
         return SegmentBatch(**{k: self.data[k][s_idx2, t_idx] for k in FIELDS})
 
     def sample_transitions(self, n: int, keys: tuple[str, ...] = ('obs', 'action', 'mu_logp'),
-                           generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
-        """n transitions drawn independently and uniformly (with replacement) over every stored
-        step of every stream; returns CPU tensors {key: (n, ...)}."""
+                           generator: torch.Generator | None = None,
+                           newest: int | None = None) -> dict[str, torch.Tensor]:
+        """n transitions drawn independently and uniformly (with replacement) over the stored
+        steps of every stream — all of them, or only each stream's `newest` steps; returns
+        CPU tensors {key: (n, ...)}."""
         n = int(n)
         if n < 1:
             raise ValueError(f'sample_transitions: n must be >= 1, got {n}')
+        if newest is not None and int(newest) < 1:
+            raise ValueError(f'sample_transitions: newest must be None or >= 1, got {newest}')
         unknown = [k for k in keys if k not in self.data]
         if unknown:
             raise ValueError(f'sample_transitions: unknown keys {unknown}; expected {list(FIELDS)}')
-        cum = torch.cumsum(self.size, 0)
+        used = self.size if newest is None else torch.clamp(self.size, max=int(newest))
+        cum = torch.cumsum(used, 0)
         total = int(cum[-1])
         if total == 0:
             raise ValueError('sample_transitions: the replay is empty')
         draw = torch.randint(total, (n,), generator=generator)
         s_idx = torch.searchsorted(cum, draw, right=True)
-        offset = draw - (cum[s_idx] - self.size[s_idx])            # logical, from the oldest
+        # logical offset from the oldest stored step: the stream's last `used` steps
+        offset = self.size[s_idx] - used[s_idx] + draw - (cum[s_idx] - used[s_idx])
         t_idx = (self.ptr[s_idx] - self.size[s_idx] + offset) % self.stream_capacity
         return {k: self.data[k][s_idx, t_idx] for k in keys}
 

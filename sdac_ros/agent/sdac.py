@@ -357,7 +357,10 @@ class SDAC:
         # (4) policy step; (5) entropy coefficient --------------------------------------------
         if cfg.policy_states > 0:
             # independent replay states: a low-variance F_k (see SDACConfig.policy_states)
-            draw = self.replay.sample_transitions(cfg.policy_states, generator=self._gen)
+            newest = (max(1, cfg.policy_window // self.num_streams) if cfg.policy_window
+                      else None)
+            draw = self.replay.sample_transitions(cfg.policy_states, generator=self._gen,
+                                                  newest=newest)
             draw = {k: v.to(self.device) for k, v in draw.items()}
             stats.update(self._policy_step(self.normalizer.normalize(draw['obs']),
                                            draw['action'], draw['mu_logp']))
