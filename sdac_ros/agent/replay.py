@@ -204,8 +204,8 @@ class ReplayBuffer:
             raise ValueError('sample_transitions: the replay is empty')
         draw = torch.randint(total, (n,), generator=generator)
         s_idx = torch.searchsorted(cum, draw, right=True)
-        # logical offset from the oldest stored step: the stream's last `used` steps
-        offset = self.size[s_idx] - used[s_idx] + draw - (cum[s_idx] - used[s_idx])
+        # cum − draw ∈ [1, used]: steps back from the stream's newest; offset from its oldest
+        offset = self.size[s_idx] - (cum[s_idx] - draw)
         t_idx = (self.ptr[s_idx] - self.size[s_idx] + offset) % self.stream_capacity
         return {k: self.data[k][s_idx, t_idx] for k in keys}
 
