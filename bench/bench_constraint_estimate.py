@@ -38,11 +38,6 @@ def segment_states(agent: SDAC):
             batch.mu_logp.reshape(n))
 
 
-def independent_states(agent: SDAC, n: int):
-    draw = agent.replay.sample_transitions(n, generator=agent._gen)
-    return agent.normalizer.normalize(draw['obs']), draw['action'], draw['mu_logp']
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument('checkpoint', help='an SDAC agent checkpoint with its replay')
@@ -71,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
         p_.requires_grad_(False)
     results = {}
     for name, draw in (('segments', lambda: segment_states(agent)),
-                       ('independent', lambda: independent_states(agent, n_ind))):
+                       ('independent', lambda: agent.sample_policy_states(n_ind))):
         values, t0 = [], time.perf_counter()
         for _ in range(args.draws):
             obs_n, action, mu_logp = draw()

@@ -60,10 +60,9 @@ def main(argv: list[str] | None = None) -> int:
         cfg.fisher_subsample = args.fisher_subsample
     for q in agent.critics.parameters():
         q.requires_grad_(False)
-    draw = agent.replay.sample_transitions(args.states, generator=agent._gen)
-    obs_n = agent.normalizer.normalize(draw['obs'])
+    obs_n, action, mu_logp = agent.sample_policy_states(args.states)
     noise = torch.randn(args.states, agent.act_dim, generator=agent._gen)
-    sur = agent.policy_surrogates(obs_n, draw['action'], draw['mu_logp'], noise)
+    sur = agent.policy_surrogates(obs_n, action, mu_logp, noise)
     hvp = tr.fisher_vector_product(agent.actor, obs_n, cfg.cg_damping,
                                    subsample=cfg.fisher_subsample, generator=agent._gen)
     d = np.asarray(cfg.d)

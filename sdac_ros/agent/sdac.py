@@ -357,13 +357,7 @@ class SDAC:
         # (4) policy step; (5) entropy coefficient --------------------------------------------
         if cfg.policy_states > 0:
             # independent replay states: a low-variance F_k (see SDACConfig.policy_states)
-            newest = (max(1, cfg.policy_window // self.num_streams) if cfg.policy_window
-                      else None)
-            draw = self.replay.sample_transitions(cfg.policy_states, generator=self._gen,
-                                                  newest=newest)
-            draw = {k: v.to(self.device) for k, v in draw.items()}
-            stats.update(self._policy_step(self.normalizer.normalize(draw['obs']),
-                                           draw['action'], draw['mu_logp']))
+            stats.update(self._policy_step(*self.sample_policy_states(cfg.policy_states)))
         else:
             stats.update(self._policy_step(obs_n, action, flat(batch.mu_logp)))
         self._sync()
@@ -376,6 +370,16 @@ class SDAC:
         stats['num_updates'] = float(self.num_updates)
         stats['total_steps'] = float(self.total_steps)
         return stats
+
+    def sample_policy_states(self, n: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """n independent replay transitions for the policy step, from the newest
+        `policy_window` steps when set: (normalised obs (n, obs_dim), action (n, A),
+        log μ (n,)) on the agent's device."""
+        window = self.cfg.policy_window
+        newest = max(1, window // self.num_streams) if window else None
+        draw = self.replay.sample_transitions(n, generator=self._gen, newest=newest)
+        draw = {k: v.to(self.device) for k, v in draw.items()}
+        return self.normalizer.normalize(draw['obs']), draw['action'], draw['mu_logp']
 
     def _critic_epochs(self, obs_n: torch.Tensor, action: torch.Tensor,
                        targets: torch.Tensor) -> torch.Tensor | None:
