@@ -34,6 +34,20 @@ YAML schema (every field required; angles in rad unless the name says otherwise)
     timestep: 0.002                  # physics step, s (= MJCF option timestep)
     substeps: 10                     # physics steps per control step
 
+One field is optional: `mirror`, the robot's left/right mirror image (the reflection y → −y
+of the base frame), used when the task mirrors the observation and action
+(TaskConfig.mirror, the public code's trick for symmetric gaits)::
+
+    mirror:
+      joints: [FL_hip, FL_thigh, ...]  # (n,) per joint, the joint it maps to
+      signs: [-1, 1, 1, ...]           # (n,) per joint, +1 or -1: mirrored q_i = sign_i·q[joint_i]
+      legs: [FL, FR, RL, RR]           # (n_legs,) per leg, the leg it maps to
+
+It must be an involution (mapping twice is the identity) and agree with the model: at the
+model's reference pose, joint i's world axis reflected as an axial vector, (−x, y, −z),
+equals sign_i × its mirror joint's axis, and its anchor reflected, (x, −y, z), equals the
+mirror joint's anchor (checked by `check_against_model`).
+
 A robot *variant* is a YAML with the extra field `base` (another robot YAML: a name in
 config/robots, or a path relative to this file) that inherits every field of its base and
 overrides some. The one model-held field a variant may change is `kp`: the model's position
@@ -47,6 +61,7 @@ field (joint ranges, kd, torque limits, timestep) must still agree with the MJCF
 from __future__ import annotations
 
 import ast
+import dataclasses
 import math
 import operator
 from dataclasses import dataclass
@@ -60,7 +75,7 @@ from sim_bridge.paths import models_dir, robots_dir
 
 __all__ = ['RobotSpec', 'RobotConfigError', 'UnknownRobotError', 'load_robot', 'known_robots',
            'check_against_model', 'model_spec', 'spec_summary', 'REQUIRED_FIELDS',
-           'COMMAND_KEYS']
+           'COMMAND_KEYS', 'OPTIONAL_FIELDS', 'Mirror']
 
 # YAML fields, all required (see the module docstring for units and meaning)
 REQUIRED_FIELDS: tuple[str, ...] = (
@@ -68,6 +83,8 @@ REQUIRED_FIELDS: tuple[str, ...] = (
     'torque_limit', 'leg_names', 'foot_geoms', 'foot_sites', 'gait_phase_offsets',
     'com_height_threshold', 'tilt_threshold_deg', 'command_ranges', 'init_height',
     'fall_height', 'timestep', 'substeps')
+# YAML fields that may be left out
+OPTIONAL_FIELDS: tuple[str, ...] = ('mirror',)
 # keys of command_ranges, in the command vector's order [vx, vy, wz]
 COMMAND_KEYS: tuple[str, ...] = ('vx', 'vy', 'wz')
 
@@ -85,6 +102,18 @@ class UnknownRobotError(RobotConfigError, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0]) if self.args else ''
+
+
+@dataclass(frozen=True, eq=False)
+class Mirror:
+    """The left/right mirror image of a robot as index maps (see the module docstring)."""
+
+    joints: np.ndarray
+    """(n,) int: mirrored q_i = signs_i · q[joints_i]."""
+    signs: np.ndarray
+    """(n,) ±1."""
+    legs: np.ndarray
+    """(n_legs,) int: leg i of the mirror image is leg legs_i of the robot."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,6 +166,8 @@ class RobotSpec:
     """The YAML file this spec was read from."""
     actuator_kp_from_yaml: bool = False
     """True for a variant that overrides `kp`: the model's position actuators get `kp`."""
+    mirror: Mirror | None = None
+    """The left/right mirror image (optional YAML field `mirror`), or None."""
 
     @property
     def n_joints(self) -> int:
@@ -329,10 +360,10 @@ def load_robot(name_or_path: str | Path) -> RobotSpec:
     path = _resolve_yaml(name_or_path)
     raw, kp_from_yaml = _read_with_base(path)
     r = _Reader(raw, path)
-    unknown = sorted(set(r.raw) - set(REQUIRED_FIELDS))
+    unknown = sorted(set(r.raw) - set(REQUIRED_FIELDS) - set(OPTIONAL_FIELDS))
     if unknown:
-        raise RobotConfigError(f'{path}: unknown field(s) {unknown}; '
-                               f'allowed fields: {", ".join(REQUIRED_FIELDS)}')
+        raise RobotConfigError(f'{path}: unknown field(s) {unknown}; allowed fields: '
+                               f'{", ".join(REQUIRED_FIELDS + OPTIONAL_FIELDS)}')
     for field in REQUIRED_FIELDS:  # report the first missing field before any other check
         r.get(field)
 
@@ -401,8 +432,80 @@ def load_robot(name_or_path: str | Path) -> RobotSpec:
         tilt_threshold=math.radians(tilt_deg), command_ranges=command_ranges,
         init_height=init_height, fall_height=fall_height, timestep=timestep,
         substeps=substeps, source=path, actuator_kp_from_yaml=kp_from_yaml)
-    check_against_model(spec)
+    model = _compile(spec)
+    check_against_model(spec, model)
+    if 'mirror' in r.raw:   # after the names are known to be the model's
+        spec = dataclasses.replace(spec, mirror=_read_mirror(r, joint_names, leg_names, lo,
+                                                             hi, q0))
+        check_against_model(spec, model)
     return spec
+
+
+def _read_mirror(r: _Reader, joint_names, leg_names, lo, hi, q0) -> Mirror:
+    """The optional `mirror` field as index maps; checks it is an involution that maps the
+    joint limits and the standing pose onto themselves (lower_i = s_i·lower_j for s_i = +1,
+    lower_i = −upper_j for s_i = −1; q0_i = s_i·q0_j)."""
+    m = r.get('mirror')
+    if not isinstance(m, dict) or set(m) != {'joints', 'signs', 'legs'}:
+        raise r.err('mirror', f'expected a mapping with exactly the keys joints, signs, legs, '
+                              f'got {m!r}')
+    sub = _Reader({f'mirror.{k}': v for k, v in m.items()}, r.path)
+
+    def index(key: str, names) -> np.ndarray:
+        got = sub.names(f'mirror.{key}', len(names))
+        missing = [x for x in got if x not in names]
+        if missing:
+            raise r.err('mirror', f'{key}: unknown name(s) {missing}; expected names from '
+                                  f'{list(names)}')
+        return np.array([names.index(x) for x in got], dtype=np.int64)
+
+    joints, legs = index('joints', joint_names), index('legs', leg_names)
+    signs = sub.array('mirror.signs', len(joint_names))
+    if not np.all(np.abs(signs) == 1.0):
+        raise r.err('mirror', f'signs must be +1 or -1, got {list(signs)}')
+    idx = np.arange(len(joint_names))
+    if np.any(joints[joints] != idx) or np.any(signs * signs[joints] != 1.0) \
+            or np.any(legs[legs] != np.arange(len(leg_names))):
+        raise r.err('mirror', 'must be an involution: joint i → j needs j → i with the same '
+                              'sign, and leg i → j needs j → i')
+    m_lo = np.where(signs > 0, lo[joints], -hi[joints])
+    m_hi = np.where(signs > 0, hi[joints], -lo[joints])
+    bad = np.flatnonzero((np.abs(m_lo - lo) > 1e-6) | (np.abs(m_hi - hi) > 1e-6)
+                         | (np.abs(signs * q0[joints] - q0) > 1e-6))
+    if bad.size:
+        raise r.err('mirror', f'the mirror image of joint(s) {[joint_names[i] for i in bad]} '
+                              f'has other limits [q_lower, q_upper] or another default_q')
+    for a in (joints, signs, legs):
+        a.setflags(write=False)
+    return Mirror(joints=joints, signs=signs, legs=legs)
+
+
+def _check_mirror(spec: RobotSpec, model, jids, err) -> None:
+    """The mirror map against the model's geometry at its reference pose qpos0."""
+    import mujoco
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    m = spec.mirror
+    axial, polar = np.array([-1.0, 1.0, -1.0]), np.array([1.0, -1.0, 1.0])
+    base = np.asarray(data.xpos[_mj_id(model, mujoco.mjtObj.mjOBJ_BODY, spec.base_body)])
+    for i, jid in enumerate(jids):
+        j = jids[m.joints[i]]
+        if not np.allclose(axial * data.xaxis[jid], m.signs[i] * data.xaxis[j], atol=1e-6):
+            raise err('mirror', f'{spec.joint_names[i]}: its axis reflected is not '
+                                f'{m.signs[i]:+.0f} × the axis of {spec.joint_names[m.joints[i]]}')
+        if not np.allclose(polar * (data.xanchor[jid] - base), data.xanchor[j] - base,
+                           atol=1e-6):
+            raise err('mirror', f'{spec.joint_names[i]}: its anchor reflected is not the '
+                                f'anchor of {spec.joint_names[m.joints[i]]}')
+
+
+def _compile(spec: RobotSpec):
+    """The robot's compiled MjModel (RobotConfigError if it does not compile)."""
+    try:
+        return model_spec(spec).compile()
+    except ValueError as e:
+        raise RobotConfigError(f'{spec.source}: model {spec.model_path} does not compile: '
+                               f'{e}') from None
 
 
 def _mj_id(model, objtype, name: str) -> int:
@@ -416,16 +519,13 @@ def check_against_model(spec: RobotSpec, model=None) -> None:
     Checks: base body with a free joint that is the model's first joint; every joint, foot
     geom and foot site exists; actuator i is a position actuator (gain kp, bias -kp, gear 1)
     on joint_names[i]; kd = joint damping + actuator kv; forcerange = ±torque_limit;
-    ctrlrange = [q_lower, q_upper]; default_q inside the joint's range; timestep matches.
+    ctrlrange = [q_lower, q_upper]; default_q inside the joint's range; timestep matches;
+    the optional mirror map matches the model's joint axes and anchors.
     """
     import mujoco
     src = spec.source
     if model is None:
-        try:
-            model = model_spec(spec).compile()
-        except ValueError as e:
-            raise RobotConfigError(f'{src}: model {spec.model_path} does not compile: {e}') \
-                from None
+        model = _compile(spec)
     O = mujoco.mjtObj
 
     def err(field: str, msg: str) -> RobotConfigError:
@@ -497,6 +597,8 @@ def check_against_model(spec: RobotSpec, model=None) -> None:
             if not jr[0] - _TOL <= spec.default_q[i] <= jr[1] + _TOL:
                 raise err('default_q', f'{jname}: {spec.default_q[i]} outside the model '
                                        f'joint range {list(jr)}')
+    if spec.mirror is not None:
+        _check_mirror(spec, model, jids, err)
 
 
 def spec_summary(spec: RobotSpec) -> str:

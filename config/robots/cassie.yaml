@@ -63,3 +63,11 @@ fall_height: 0.3
 timestep: 0.002
 # physics steps per control step (control at 1 / (0.002 * 10) = 50 Hz)
 substeps: 10
+# left/right mirror image (used when the task's `mirror` is on; see sim_bridge/robot.py):
+# left <-> right; the model's right hip roll and yaw axes are already mirrored (-x, -z),
+# so every sign is +1
+mirror:
+  joints: [right_hip_roll, right_hip_yaw, right_hip_pitch, right_knee, right_toe,
+           left_hip_roll, left_hip_yaw, left_hip_pitch, left_knee, left_toe]
+  signs: [1, 1, 1, 1, 1,  1, 1, 1, 1, 1]
+  legs: [right, left]

@@ -50,3 +50,10 @@ fall_height: 0.15
 timestep: 0.002
 # physics steps per control step (control at 1 / (0.002 * 10) = 50 Hz)
 substeps: 10
+# left/right mirror image (used when the task's `mirror` is on; see sim_bridge/robot.py):
+# FR <-> FL, RR <-> RL; the hip ab/ad joints turn about x, so their angles change sign
+mirror:
+  joints: [FL_hip, FL_thigh, FL_calf,  FR_hip, FR_thigh, FR_calf,
+           RL_hip, RL_thigh, RL_calf,  RR_hip, RR_thigh, RR_calf]
+  signs: [-1, 1, 1,  -1, 1, 1,  -1, 1, 1,  -1, 1, 1]
+  legs: [FL, FR, RL, RR]

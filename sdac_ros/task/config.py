@@ -55,6 +55,13 @@ class TaskConfig:
     in the planned stance each reference foot sweeps backwards at g·(v_x^cmd − ω_z^cmd·y_i);
     0 = foot lift only (the reference pose does not step). Used only when the TG is on."""
 
+    mirror: bool = False
+    """Left/right mirroring (the public code's; off here by default, as the shipped
+    Mini-Cheetah policy was trained without it): while sin φ_0 < 0 (the second half of leg
+    0's gait cycle) the policy sees the robot's mirror image — legs swapped, lateral and yaw
+    quantities negated — and its action is mapped back, so one network drives both halves
+    of a symmetric gait. Needs the robot's `mirror` data (sim_bridge/robot.py)."""
+
     resample_commands: bool = True
     """Draw a new command per episode from the robot's command ranges; else `fixed_command`."""
 

@@ -9,6 +9,13 @@ messages; it therefore knows nothing of the simulator. Call order per control st
 The history entry written by `action_to_target` at step t is (q*_t − q_t, q̇_t, q*_t), with
 (q_t, q̇_t) from the state of the preceding `observation` call, so the observation at t + 1
 holds steps t and t − 1.
+
+Mirroring (TaskConfig.mirror, the public code's): while sin φ_0(t) < 0 the observation is
+that of the robot's mirror image M (the reflection y → −y: legs swapped by the robot's
+`mirror` data, joint angles mapped q'_i = s_i·q_{j(i)}, lateral velocities and roll/yaw
+rates negated), and the action is read in the mirrored frame: a = M(a'). M is an
+involution, so both directions are one index map with signs, o'_k = S_k·o_{P(k)}. The
+filter, the history and q_ref stay in the robot's own frame.
 """
 from __future__ import annotations
 
@@ -99,6 +106,44 @@ class LocomotionController:
         self._s_cos = slice(ph.start, ph.stop, 2)
         self._s_sin = slice(ph.start + 1, ph.stop, 2)
         self._s_hist = slice(lo['hist_joint_err'].start, self.obs_dim)
+        #: mirror maps (TaskConfig.mirror): observation o'_k = S_k·o_{P(k)}, action likewise
+        self.mirror = None
+        if cfg.mirror:
+            if spec.mirror is None:
+                raise ValueError(f'task mirror is on but robot {spec.name!r} has no `mirror` '
+                                 f'data in {spec.source}')
+            self.mirror = self._mirror_maps(spec.mirror)
+
+    def _mirror_maps(self, m):
+        """(P, S) of the observation and (p, s) of the action for mirror data `m`."""
+        P, S = np.arange(self.obs_dim), np.ones(self.obs_dim)
+        lo = self.layout
+        # lateral / yaw entries of the 3-vectors (x, y, z): linear vectors negate y, axial
+        # vectors (angular velocities) negate x and z under y → −y
+        for part, signs in (('command_lin_vel', (1, -1, 1)), ('command_ang_vel', (-1, 1, -1)),
+                            ('gravity', (1, -1, 1)), ('base_lin_vel', (1, -1, 1)),
+                            ('base_ang_vel', (-1, 1, -1))):
+            S[lo[part]] = signs
+        n = self.n_joints
+        blocks = [lo['joint_pos'].start, lo['joint_vel'].start]
+        blocks += [lo[h].start + k * n for h in ('hist_joint_err', 'hist_joint_vel',
+                                                 'hist_joint_target')
+                   for k in range(HISTORY_STEPS)]
+        for b in blocks:
+            P[b:b + n] = b + m.joints
+            S[b:b + n] = m.signs
+        ph = lo['phase'].start       # (cos φ_i, sin φ_i) of leg i ← those of its mirror leg
+        for i, j in enumerate(m.legs):
+            P[ph + 2 * i: ph + 2 * i + 2] = ph + 2 * j + np.arange(2)
+        return P, S, np.asarray(m.joints), np.asarray(m.signs, dtype=np.float64)
+
+    def mirrored(self, t) -> np.ndarray:
+        """(N,) bool: whether the policy sees the mirror image at time t (sin φ_0(t) < 0);
+        all False when mirroring is off."""
+        t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        if self.mirror is None:
+            return np.zeros(t.shape[0], dtype=bool)
+        return np.sin(self.phases(t)[:, 0]) < 0.0
 
     # ------------------------------------------------------------------ state handling
     def reset(self, idx=None) -> None:
@@ -191,6 +236,11 @@ class LocomotionController:
         else:
             buf[:, self._s_sin], buf[:, self._s_cos] = sin_cos
         buf[:, self._s_hist] = self._hist[rows].reshape(m, -1)             # 6n
+        if self.mirror is not None:   # the mirror image while sin φ_0 < 0: o' = S·o[P]
+            flip = buf[:, self._s_sin.start] < 0.0
+            if flip.any():
+                P, S = self.mirror[0], self.mirror[1]
+                buf[flip] = buf[flip][:, P] * S
         self._last_q[rows] = state.joint_pos
         self._last_qd[rows] = state.joint_vel
         self._last_cmd[rows] = command
@@ -202,8 +252,9 @@ class LocomotionController:
 
         a_f ← (1 − β)·a_f + β·a, q* = clip(q_ref(t) + a_f·(upper − lower), lower, upper).
         actions: (m, n) in [−1, 1] (validated and clipped unless validate=False);
-        t: (m,) s since the episode start (only used by the trajectory generator, whose
-        command-driven stride uses the command given to the preceding `observation` call).
+        t: (m,) s since the episode start, the time of the preceding `observation` call
+        (used by the trajectory generator, whose command-driven stride uses that call's
+        command, and by mirroring: an action at a mirrored time is mapped back, a = M(a')).
         """
         if idx is None:
             m = self.num
@@ -213,6 +264,12 @@ class LocomotionController:
         if validate:
             actions = check_actions(actions, m, self.n_joints)   # ValueError on shape/NaN/inf
         rows = self._rows(idx, m, 'actions')
+        if self.mirror is not None:   # an action read in the mirrored frame: a = M(a')
+            flip = self.mirrored(self._times(t, m))
+            if flip.any():
+                p, s = self.mirror[2], self.mirror[3]
+                actions = np.array(actions, dtype=np.float64, copy=True)
+                actions[flip] = actions[flip][:, p] * s
         beta = self.config.action_filter
         # a_f ← (1 − β)·a_f + β·a
         if idx is None:
