@@ -95,14 +95,16 @@ def _random_state(fleet, spec, rng):
     return q, v
 
 
-@pytest.mark.parametrize('robot,lift', [('laikago_kp200', 0.05), ('cassie', 0.01),
-                                        ('mini_cheetah', 0.0)])
-def test_mirror_image_gets_the_same_view_and_the_mirrored_action(robot, lift):
+@pytest.mark.parametrize('robot,lift,gains', [('laikago_kp200', 0.05, (3.0, 0.3, 3.0, 0.3)),
+                                              ('cassie', 0.01, (0.0, 0.0, 0.0, 0.0)),
+                                              ('mini_cheetah', 0.0, (1.0, 0.1, 0.0, 0.0))])
+def test_mirror_image_gets_the_same_view_and_the_mirrored_action(robot, lift, gains):
     """Robot B is the mirror image of robot A, half a gait period later on its clock: the
     policy sees the same observation on both (history included) and B's joint targets are
     the mirror image of A's, whichever of the two is in its mirrored half."""
     spec = load_robot(robot)
-    cfg = TaskConfig(mirror=True, use_trajectory_generator=lift > 0, foot_lift_height=lift)
+    cfg = TaskConfig(mirror=True, use_trajectory_generator=lift > 0, foot_lift_height=lift,
+                     attitude_gains=gains)
     fleet = Fleet(spec, num_envs=2)
     ctrl = LocomotionController(spec, 2, cfg)
     rng = np.random.default_rng(1)

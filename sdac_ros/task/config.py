@@ -6,6 +6,7 @@ this dataclass only holds what is the same for every robot.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from sim_bridge.robot import COMMAND_KEYS
@@ -54,6 +55,16 @@ class TaskConfig:
     """g of the command-driven stride of the trajectory generator (sdac_ros/task/trajectory.py):
     in the planned stance each reference foot sweeps backwards at g·(v_x^cmd − ω_z^cmd·y_i);
     0 = foot lift only (the reference pose does not step). Used only when the TG is on."""
+
+    attitude_gains: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    """(k_φ, k_φ̇, k_θ, k_θ̇) of a levelling term (all 0 = off, the paper), added to the action
+    before the action filter (in action units: joint offsets / (upper − lower)): each foot's
+    target is lifted by Δz_i = (k_φ·φ + k_φ̇·ω_x)·y_i − (k_θ·θ + k_θ̇·ω_y)·x_i
+    (φ, θ roll and pitch from the observed gravity, ω the base angular velocity, (x_i, y_i)
+    the foot's position in the base frame at the standing pose, m), i.e. the stance legs
+    push the low side up. A deviation from the paper's task (the reference then has
+    feedback, as in policies modulating trajectory generators); it makes the open-loop trot
+    survive exploration noise (session-9 record). Units: k_φ, k_θ 1; k_φ̇, k_θ̇ s."""
 
     mirror: bool = False
     """Left/right mirroring (the public code's; off here by default, as the shipped
@@ -112,6 +123,10 @@ class TaskConfig:
                                      f'lo <= hi, got {rng!r}')
         if self.command_focus_fraction > 0.0 and not self.command_focus_ranges:
             raise ValueError('command_focus_fraction > 0 needs command_focus_ranges')
+        if len(self.attitude_gains) != 4 or not all(
+                math.isfinite(float(k)) for k in self.attitude_gains):
+            raise ValueError('attitude_gains needs 4 finite values (k_roll, k_roll_rate, '
+                             f'k_pitch, k_pitch_rate), got {self.attitude_gains!r}')
         if self.observation_noise_std < 0.0:
             raise ValueError('observation_noise_std must be >= 0, '
                              f'got {self.observation_noise_std}')

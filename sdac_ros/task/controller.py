@@ -60,6 +60,18 @@ def foot_lift_offsets(spec, height: float, iterations: int = 50) -> np.ndarray:
     return offsets
 
 
+#: lift used to linearise the levelling term's leg offsets, m
+_LEVEL_H = 0.01
+
+
+def _foot_xy(spec) -> np.ndarray:
+    """(n_legs, 2) foot-site (x, y) relative to the base at the standing pose, m."""
+    mj, data, place, _ = posed_model(spec)
+    place(np.asarray(spec.default_q, dtype=np.float64))
+    base = data.xpos[mj.body(spec.base_body).id]
+    return np.array([data.site_xpos[mj.site(s).id][:2] - base[:2] for s in spec.foot_sites])
+
+
 class LocomotionController:
     """Gait clock, action filter and observation history for `num` robots of one kind."""
 
@@ -88,7 +100,14 @@ class LocomotionController:
         self.stride = (StrideGenerator(spec, cfg.gait_frequency, cfg.foot_lift_height,
                                        cfg.stride_gain)
                        if cfg.use_trajectory_generator and cfg.stride_gain > 0.0 else None)
+        #: levelling term (TaskConfig.attitude_gains): per-metre lift offsets (n_legs, n) and
+        #: the feet's (x, y) in the base frame at the standing pose (n_legs, 2), or None (off)
+        self.attitude = None
+        if any(float(k) != 0.0 for k in cfg.attitude_gains):
+            self.attitude = (foot_lift_offsets(spec, _LEVEL_H) / _LEVEL_H,
+                             _foot_xy(spec), np.asarray(cfg.attitude_gains, dtype=np.float64))
         n = self.n_joints
+        self._att = np.zeros((self.num, 4))                           # (φ, ω_x, θ, ω_y) of the last obs
         self._a_f = np.zeros((self.num, n))                           # filtered action a_f
         # history: [err, q̇, q*] × [newest, older] × n; reshape(num, 6n) = observation order
         self._hist = np.zeros((self.num, 3, HISTORY_STEPS, n))
@@ -154,6 +173,7 @@ class LocomotionController:
         self._last_q[rows] = 0.0
         self._last_qd[rows] = 0.0
         self._last_cmd[rows] = 0.0
+        self._att[rows] = 0.0
 
     def _rows(self, idx, m: int, what: str):
         """Row selector for `idx` and a check that the batch has the matching size."""
@@ -244,7 +264,24 @@ class LocomotionController:
         self._last_q[rows] = state.joint_pos
         self._last_qd[rows] = state.joint_vel
         self._last_cmd[rows] = command
+        if self.attitude is not None:
+            # roll φ and pitch θ of R = R_z(ψ)·R_y(θ)·R_x(φ) from g_b = R_wbᵀ·(0, 0, −1) =
+            # (sin θ, −sin φ·cos θ, −cos φ·cos θ); base-frame rates ω_x, ω_y
+            g = gn[:, :3] / gn[:, 3:]
+            w = np.asarray(state.base_ang_vel, dtype=np.float64)
+            self._att[rows] = np.stack([np.arctan2(-g[:, 1], -g[:, 2]), w[:, 0],
+                                        np.arcsin(np.clip(g[:, 0], -1.0, 1.0)), w[:, 1]], 1)
         return buf.astype(np.float32)
+
+    def levelling(self, att: np.ndarray) -> np.ndarray:
+        """Joint offsets (m, n) of the levelling term for att = (φ, ω_x, θ, ω_y) (m, 4):
+        Δz_i = (k_φ·φ + k_φ̇·ω_x)·y_i − (k_θ·θ + k_θ̇·ω_y)·x_i per foot, through the per-metre
+        lift offsets of each leg (linear in Δz, from the standing pose)."""
+        J, xy, k = self.attitude
+        roll = k[0] * att[:, 0] + k[1] * att[:, 1]
+        pitch = k[2] * att[:, 2] + k[3] * att[:, 3]
+        dz = roll[:, None] * xy[None, :, 1] - pitch[:, None] * xy[None, :, 0]   # (m, n_legs)
+        return dz @ J
 
     # ------------------------------------------------------------------ action
     def action_to_target(self, actions, t, idx=None, validate: bool = True) -> np.ndarray:
@@ -270,6 +307,8 @@ class LocomotionController:
                 p, s = self.mirror[2], self.mirror[3]
                 actions = np.array(actions, dtype=np.float64, copy=True)
                 actions[flip] = actions[flip][:, p] * s
+        if self.attitude is not None:   # the levelling term joins the action before the filter
+            actions = actions + self.levelling(self._att[rows]) / self.q_span
         beta = self.config.action_filter
         # a_f ← (1 − β)·a_f + β·a
         if idx is None:
@@ -283,6 +322,7 @@ class LocomotionController:
             q_ref = self.q_ref
         else:   # the stride follows the command of the preceding observation call
             q_ref = self.reference_pose(self._times(t, m), self._last_cmd[rows])
+
         # q* = clip(q_ref + a_f·(upper − lower), lower, upper)
         target = a_f * self.q_span
         target += q_ref

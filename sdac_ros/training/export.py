@@ -2,7 +2,11 @@
 installed) for deployment outside Python.
 
 The exported graph is the deterministic policy: a = tanh(μ_ψ(clip((s − mean)/std, ±clip))),
-observations (N, obs_dim) float32 → actions (N, act_dim) in [−1, 1].
+observations (N, obs_dim) float32 → actions (N, act_dim) in [−1, 1]. The observation it
+expects and what becomes of its action (filter, q_ref, joint limits; for a policy trained
+with `task.mirror`, the left/right mirror maps) are those of
+`sdac_ros.task.LocomotionController` with the task settings in the policy's metadata, which
+`main` prints.
 """
 from __future__ import annotations
 
@@ -71,6 +75,12 @@ def main(argv: list[str] | None = None) -> int:
     policy = Policy.from_file(args.policy)
     stem = Path(args.policy).stem
     out = Path(args.out)
+    task = policy.info.get('task', {}) if isinstance(policy.info, dict) else {}
+    print('task settings (build the observation with LocomotionController and these):',
+          task or '{} (the defaults)')
+    if task.get('mirror'):
+        print('note: trained with task.mirror - while sin(phase of leg 0) < 0 the observation '
+              'is the mirror image and the action is mapped back (LocomotionController)')
     print('torchscript:', export_torchscript(policy, out / f'{stem}.pt'))
     if not args.no_onnx:
         try:
