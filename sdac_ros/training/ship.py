@@ -122,6 +122,7 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
             _robot_line(name),
             f'- preset: `{info["preset"]}`, overrides: `{json.dumps(info["sdac_overrides"])}`',
             f'- task settings: `{json.dumps(info["task"])}`',
+            *_task_lines(info['task']),
             f'- training: {info["steps"]:,d} env steps, '
             f'{(info["wall_time_s"] or 0) / 3600:.2f} h wall time'
             + ((f' (the policy kept at that evaluation, `{best_file.name}`)' if picked
@@ -137,6 +138,36 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
     (out_dir / f'{name}.md').write_text('\n'.join(card))
     print('\n'.join(card))
     return path
+
+
+#: card notes for task settings that differ from the paper's task (README, "Options")
+_TASK_NOTES = {
+    'use_trajectory_generator': 'reference foot lift of {foot_lift_height} m in phase with the '
+                                'gait clock (off in the paper: its q_ref is the standing pose)',
+    'attitude_gains': 'levelling term [k_φ, k_φ̇, k_θ, k_θ̇] = {attitude_gains} in the reference '
+                      '(a deviation from the paper\'s task: the reference has attitude '
+                      'feedback)',
+    'mirror': 'left/right mirroring of observation and action (as in the public code)',
+    'command_focus_fraction': '{command_focus_fraction} of the training episodes draw their '
+                              'command from {command_focus_ranges} (training distribution '
+                              'only; the evaluation uses the full ranges)',
+}
+
+
+def _task_lines(task: dict) -> list[str]:
+    """Card lines naming each task setting that departs from the paper's task."""
+    from sdac_ros.task import TaskConfig
+    cfg = TaskConfig(**task)
+    default = TaskConfig()
+    lines = []
+    for field, note in _TASK_NOTES.items():
+        if getattr(cfg, field) != getattr(default, field) and (
+                field != 'attitude_gains' or any(float(k) for k in cfg.attitude_gains)):
+            lines.append('  - ' + note.format(**{k: getattr(cfg, k) for k in
+                                                 ('foot_lift_height', 'attitude_gains',
+                                                  'command_focus_fraction',
+                                                  'command_focus_ranges')}))
+    return lines
 
 
 def _robot_line(name: str) -> str:
