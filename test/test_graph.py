@@ -295,3 +295,45 @@ def test_realtime_mode_runs_at_wall_rate():
         assert 0.5 <= sim / wall <= 1.15, (sim, wall)
     finally:
         g.close()
+
+
+def test_shipped_laikago_policy_walks_in_the_graph():
+    """The shipped Laikago policy (mirroring and the levelling term on, from its metadata)
+    drives the simulated robot forward over DDS without a fall: the task settings travel
+    with the policy file into policy_node's controller."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+
+    g = RosGraph()
+    try:
+        g.start_probe()
+        g.record('/diagnostics', DiagnosticArray)
+        g.spawn('sim_bridge.node', 'sim_bridge_node', mode='lockstep', robot='laikago_kp200')
+        g.spawn('sdac_ros.nodes.policy_node', 'policy_node', robot='laikago_kp200',
+                use_sim_time=True)
+        odom = g.record('odom', Odometry, qos=1000)
+        pub = g.node.create_publisher(Twist, 'cmd_vel', 10)
+        cmd = Twist()
+        cmd.linear.x = 1.0
+
+        def sim_time() -> float:
+            if not odom:
+                return 0.0
+            s = odom[-1][1].header.stamp
+            return s.sec + s.nanosec * 1e-9
+
+        g.spin_until(lambda: len(odom) > 5, 90.0, '/odom')
+        t_end = time.monotonic() + 120.0
+        while sim_time() < 8.0 and time.monotonic() < t_end:
+            pub.publish(cmd)
+            g.spin(0.05)
+        assert sim_time() >= 8.0, f'only {sim_time():.1f} s of sim time in 120 s'
+        x = np.array([m.pose.pose.position.x for _, m in odom])
+        z = np.array([m.pose.pose.position.z for _, m in odom])
+        assert x[-1] - x[0] > 2.0, (x[0], x[-1])          # ≈ 0.65 m/s at a 1 m/s command
+        assert z.min() > 0.3, z.min()                      # it stayed up
+        robot = [st[2] for _, st in g.diagnostics(': robot')]
+        assert robot and all(str(v.get('fallen')).lower() == 'false' for v in robot), robot[-1:]
+    finally:
+        g.close()
