@@ -15,9 +15,10 @@
 # - trust region eps = 0.002 (train.yaml's), alpha = 0.5, no uniform random start, zero
 #   policy head (the first episodes run the reference exactly).
 # The shipped interim policy (policies/laikago_kp200.md) came from this recipe, seed 0, to
-# 568 k steps (run lk_att), then a branch with sigma capped at e^-4 (fewer falls of the
+# 568 k steps (run lk_att), then branches with sigma capped lower (fewer falls of the
 # training fleet once it walks): sdac-train --config config/train_laikago.yaml --run-dir
-# runs/lk_att_s4 --init-from runs/lk_att --sdac init_log_std=-4.0 --sdac log_std_max=-4.0.
+# runs/lk_att_s4 --init-from runs/lk_att --sdac init_log_std=-4.0 --sdac log_std_max=-4.0
+# to 840 k, then the same from runs/lk_att_s4 with -4.5 (run lk_att_s45) to 1,152 k.
 # Seed 1 of this recipe fell in 25-30 % of its training episodes from 50 k steps and stood
 # (RMS 1.12 at 0.3 M), so the recipe is not yet robust to the seed.
 base: train.yaml

@@ -331,7 +331,7 @@ def test_shipped_laikago_policy_walks_in_the_graph():
         assert sim_time() >= 8.0, f'only {sim_time():.1f} s of sim time in 120 s'
         x = np.array([m.pose.pose.position.x for _, m in odom])
         z = np.array([m.pose.pose.position.z for _, m in odom])
-        assert x[-1] - x[0] > 2.0, (x[0], x[-1])          # ≈ 0.65 m/s at a 1 m/s command
+        assert x[-1] - x[0] > 2.0, (x[0], x[-1])          # ≈ 0.76 m/s at a 1 m/s command
         assert z.min() > 0.3, z.min()                      # it stayed up
         robot = [st[2] for _, st in g.diagnostics(': robot')]
         assert robot and all(str(v.get('fallen')).lower() == 'false' for v in robot), robot[-1:]
