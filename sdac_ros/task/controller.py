@@ -287,8 +287,9 @@ class LocomotionController:
     def action_to_target(self, actions, t, idx=None, validate: bool = True) -> np.ndarray:
         """Joint targets q* for robots `idx` (all when None), (m, n) rad.
 
-        a_f ← (1 − β)·a_f + β·a, q* = clip(q_ref(t) + a_f·(upper − lower), lower, upper).
-        actions: (m, n) in [−1, 1] (validated and clipped unless validate=False);
+        a_f ← (1 − β)·a_f + β·a, q* = clip(q_ref(t) + a_f·(upper − lower), lower, upper), with
+        a the policy's action (mapped back at a mirrored time) plus, when on, the levelling
+        term in action units. actions: (m, n) in [−1, 1] (validated and clipped unless validate=False);
         t: (m,) s since the episode start, the time of the preceding `observation` call
         (used by the trajectory generator, whose command-driven stride uses that call's
         command, and by mirroring: an action at a mirrored time is mapped back, a = M(a')).
