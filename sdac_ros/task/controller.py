@@ -24,7 +24,7 @@ import numpy as np
 from sdac_ros.envs.base import check_actions
 from sdac_ros.task.config import TaskConfig
 from sdac_ros.task.gait import central_phases, swing_profile
-from sdac_ros.task.trajectory import StrideGenerator, foot_ik, posed_model
+from sdac_ros.task.trajectory import StrideGenerator, foot_ik, posed_model, standing_feet
 from sdac_ros.task.observation import (HISTORY_STEPS, gravity_and_norm, observation_dim,
                                        observation_layout)
 from sim_bridge.state import RobotState
@@ -64,14 +64,6 @@ def foot_lift_offsets(spec, height: float, iterations: int = 50) -> np.ndarray:
 _LEVEL_H = 0.01
 
 
-def _foot_xy(spec) -> np.ndarray:
-    """(n_legs, 2) foot-site (x, y) relative to the base at the standing pose, m."""
-    mj, data, place, _ = posed_model(spec)
-    place(np.asarray(spec.default_q, dtype=np.float64))
-    base = data.xpos[mj.body(spec.base_body).id]
-    return np.array([data.site_xpos[mj.site(s).id][:2] - base[:2] for s in spec.foot_sites])
-
-
 class LocomotionController:
     """Gait clock, action filter and observation history for `num` robots of one kind."""
 
@@ -105,9 +97,10 @@ class LocomotionController:
         self.attitude = None
         if any(float(k) != 0.0 for k in cfg.attitude_gains):
             self.attitude = (foot_lift_offsets(spec, _LEVEL_H) / _LEVEL_H,
-                             _foot_xy(spec), np.asarray(cfg.attitude_gains, dtype=np.float64))
+                             standing_feet(spec)[:, :2],          # base at x = y = 0
+                             np.asarray(cfg.attitude_gains, dtype=np.float64))
         n = self.n_joints
-        self._att = np.zeros((self.num, 4))                           # (φ, ω_x, θ, ω_y) of the last obs
+        self._att = np.zeros((self.num, 4))          # (φ, ω_x, θ, ω_y) of the last observation
         self._a_f = np.zeros((self.num, n))                           # filtered action a_f
         # history: [err, q̇, q*] × [newest, older] × n; reshape(num, 6n) = observation order
         self._hist = np.zeros((self.num, 3, HISTORY_STEPS, n))
@@ -289,7 +282,8 @@ class LocomotionController:
 
         a_f ← (1 − β)·a_f + β·a, q* = clip(q_ref(t) + a_f·(upper − lower), lower, upper), with
         a the policy's action (mapped back at a mirrored time) plus, when on, the levelling
-        term in action units. actions: (m, n) in [−1, 1] (validated and clipped unless validate=False);
+        term in action units. actions: (m, n) in [−1, 1] (validated and clipped unless
+        validate=False);
         t: (m,) s since the episode start, the time of the preceding `observation` call
         (used by the trajectory generator, whose command-driven stride uses that call's
         command, and by mirroring: an action at a mirrored time is mapped back, a = M(a')).

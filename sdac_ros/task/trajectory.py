@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-__all__ = ['StrideGenerator', 'posed_model', 'foot_ik']
+__all__ = ['StrideGenerator', 'posed_model', 'foot_ik', 'standing_feet']
 
 
 class StrideGenerator:
@@ -46,7 +46,7 @@ class StrideGenerator:
             raise ValueError(f'foot lift must be >= 0, got {lift}')
         self.n_legs, self.n_joints = int(spec.n_legs), int(spec.n_joints)
         self.frequency, self.lift, self.gain = float(gait_frequency), float(lift), float(gain)
-        self.foot_y = _standing_feet(spec)[:, 1]                       # (n_legs,) m
+        self.foot_y = standing_feet(spec)[:, 1]                        # (n_legs,) m
         # largest |A_i| over the command ranges (corners of the v_x × ω_z box), + 10 %
         vx, wz = spec.command_ranges['vx'], spec.command_ranges['wz']
         amp = max(abs(self.amplitude_of(np.array([[v, 0.0, w]])).max())
@@ -132,7 +132,7 @@ def foot_ik(model, sid: int, goal: np.ndarray, q0: np.ndarray, lower: np.ndarray
     return q
 
 
-def _standing_feet(spec) -> np.ndarray:
+def standing_feet(spec) -> np.ndarray:
     """Foot-site positions at the standing pose (base at x = y = 0, level), (n_legs, 3) m."""
     mj, data, place, _ = posed_model(spec)
     place(np.asarray(spec.default_q, dtype=np.float64))
