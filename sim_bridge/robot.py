@@ -48,6 +48,16 @@ model's reference pose, joint i's world axis reflected as an axial vector, (−x
 equals sign_i × its mirror joint's axis, and its anchor reflected, (x, −y, z), equals the
 mirror joint's anchor (checked by `check_against_model`).
 
+A second optional field, `ankle_joints`, names per leg the joint that pitches its sole about
+the base's y axis (for the ankle term of the task, TaskConfig.ankle_gains; robots with point
+feet have none)::
+
+    ankle_joints: [left_toe, right_toe]  # (n_legs,) one per leg, in leg order
+
+Each must be an actuated joint of its own leg (the leg's foot site hangs below it) whose axis
+at the model's reference pose is the base's y axis up to sign (checked by
+`check_against_model`).
+
 A robot *variant* is a YAML with the extra field `base` (another robot YAML: a name in
 config/robots, or a path relative to this file) that inherits every field of its base and
 overrides some. The one model-held field a variant may change is `kp`: the model's position
@@ -84,7 +94,7 @@ REQUIRED_FIELDS: tuple[str, ...] = (
     'com_height_threshold', 'tilt_threshold_deg', 'command_ranges', 'init_height',
     'fall_height', 'timestep', 'substeps')
 # YAML fields that may be left out
-OPTIONAL_FIELDS: tuple[str, ...] = ('mirror',)
+OPTIONAL_FIELDS: tuple[str, ...] = ('mirror', 'ankle_joints')
 # keys of command_ranges, in the command vector's order [vx, vy, wz]
 COMMAND_KEYS: tuple[str, ...] = ('vx', 'vy', 'wz')
 
@@ -168,6 +178,9 @@ class RobotSpec:
     """True for a variant that overrides `kp`: the model's position actuators get `kp`."""
     mirror: Mirror | None = None
     """The left/right mirror image (optional YAML field `mirror`), or None."""
+    ankle_joints: tuple[int, ...] | None = None
+    """Per leg, the index (into joint_names) of the joint that pitches its sole about the base
+    y axis (optional YAML field `ankle_joints`), or None."""
 
     @property
     def n_joints(self) -> int:
@@ -438,6 +451,14 @@ def load_robot(name_or_path: str | Path) -> RobotSpec:
         spec = dataclasses.replace(spec, mirror=_read_mirror(r, joint_names, leg_names, lo,
                                                              hi, q0))
         check_against_model(spec, model)
+    if 'ankle_joints' in r.raw:
+        names = r.names('ankle_joints', len(leg_names))
+        missing = [a for a in names if a not in joint_names]
+        if missing or len(set(names)) != len(names):
+            raise r.err('ankle_joints', f'expected {len(leg_names)} distinct names from '
+                                        f'joint_names, got {names}')
+        spec = dataclasses.replace(spec, ankle_joints=tuple(joint_names.index(a) for a in names))
+        check_against_model(spec, model)
     return spec
 
 
@@ -599,6 +620,29 @@ def check_against_model(spec: RobotSpec, model=None) -> None:
                                        f'joint range {list(jr)}')
     if spec.mirror is not None:
         _check_mirror(spec, model, jids, err)
+    if spec.ankle_joints is not None:
+        _check_ankles(spec, model, jids, err)
+
+
+def _check_ankles(spec: RobotSpec, model, jids, err) -> None:
+    """Each ankle joint at the reference pose: axis along the base y axis, foot site below."""
+    import mujoco
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    base = _mj_id(model, mujoco.mjtObj.mjOBJ_BODY, spec.base_body)
+    R = np.asarray(data.xmat[base]).reshape(3, 3)          # base -> world
+    for leg, j in enumerate(spec.ankle_joints):
+        name, jid = spec.joint_names[j], jids[j]
+        axis = R.T @ np.asarray(data.xaxis[jid])            # in the base frame
+        if abs(axis[1]) < 0.99:
+            raise err('ankle_joints', f'{name}: its axis in the base frame is '
+                                      f'{np.round(axis, 3).tolist()}, not the y axis')
+        body = model.site_bodyid[_mj_id(model, mujoco.mjtObj.mjOBJ_SITE, spec.foot_sites[leg])]
+        while body != 0 and body != model.jnt_bodyid[jid]:
+            body = model.body_parentid[body]
+        if body == 0:
+            raise err('ankle_joints', f'{name} does not move the foot site '
+                                      f'{spec.foot_sites[leg]} of leg {spec.leg_names[leg]}')
 
 
 def spec_summary(spec: RobotSpec) -> str:

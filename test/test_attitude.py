@@ -1,16 +1,19 @@
-"""The levelling term of the reference (TaskConfig.attitude_gains): its sign through the
-robot's kinematics, and what it buys: the open-loop trot survives exploration noise."""
+"""The reference's attitude feedback: the levelling term (TaskConfig.attitude_gains) and the
+ankle term (TaskConfig.ankle_gains): their signs through the robot's kinematics, and what
+they buy: the open-loop trot (Laikago) and stepping (Cassie) survive exploration noise."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 import pytest
+import yaml
 
 from sdac_ros.task import LocomotionController, TaskConfig
 from sdac_ros.task.env import LocomotionEnv
 from sdac_ros.task.trajectory import posed_model
-from sim_bridge.robot import load_robot
+from sim_bridge.paths import robots_dir
+from sim_bridge.robot import RobotConfigError, load_robot
 
 
 def test_gains_are_validated():
@@ -88,3 +91,77 @@ def test_levelling_lets_the_open_loop_trot_survive_exploration_noise():
     noise σ = 0.05: nearly every robot rolls over without the term, few with it."""
     without, with_ = _falls((0.0, 0.0, 0.0, 0.0)), _falls((3.0, 0.3, 3.0, 0.3))
     assert without >= 0.75 and with_ <= 0.25, (without, with_)
+
+
+# ------------------------------------------------------------------ ankle term (Cassie)
+def _variant(tmp_path, base: str, **fields) -> str:
+    path = tmp_path / 'variant.yaml'
+    path.write_text(yaml.safe_dump({'base': str(robots_dir() / f'{base}.yaml'), **fields}))
+    return str(path)
+
+
+def test_ankle_joints_are_checked_against_the_model(tmp_path):
+    assert load_robot('cassie').ankle_joints == (4, 9)
+    assert load_robot('laikago').ankle_joints is None
+    for bad, match in ((['left_toe'], 'ankle_joints'),                        # count
+                       (['left_toe', 'nose'], 'ankle_joints'),                # unknown
+                       (['left_hip_roll', 'right_toe'], 'not the y axis'),    # about x
+                       (['right_toe', 'left_toe'], 'does not move the foot')):  # other leg
+        with pytest.raises(RobotConfigError, match=match):
+            load_robot(_variant(tmp_path, 'cassie', ankle_joints=bad))
+
+
+def test_ankle_gains_are_validated_and_need_robot_data():
+    with pytest.raises(ValueError, match='ankle_gains'):
+        TaskConfig(ankle_gains=(1.0,))
+    with pytest.raises(ValueError, match='ankle_gains'):
+        TaskConfig(ankle_gains=(0.0, float('inf')))
+    with pytest.raises(ValueError, match='ankle_joints'):
+        LocomotionController(load_robot('laikago_kp200'), 1, TaskConfig(ankle_gains=(0.0, 0.2)))
+    spec = load_robot('cassie')
+    assert LocomotionController(spec, 1, TaskConfig()).ankle is None
+
+
+def test_ankle_term_turns_each_sole_about_base_y():
+    """θ > 0 (nose down) with k_θ > 0: each sole turns by k_θ·θ about +y (toe down), read off
+    the foot frames' forward kinematics; only the ankle joints move."""
+    spec = load_robot('cassie')
+    k = 0.5
+    ctrl = LocomotionController(spec, 1, TaskConfig(ankle_gains=(k, 0.1)))
+    att = np.array([[0.0, 0.0, 0.04, 0.3]])                 # θ = 0.04 rad, ω_y = 0.3 rad/s
+    dq = ctrl.ankle_offsets(att)[0]
+    assert np.count_nonzero(dq) == 2 and set(np.flatnonzero(dq)) == {4, 9}
+    np.testing.assert_allclose(ctrl.feedback(att)[0], dq)   # levelling off: ankle only
+    mj, data, place, _ = posed_model(spec)
+    sites = [mj.site(s).id for s in spec.foot_sites]
+    q0 = np.asarray(spec.default_q, dtype=np.float64)
+    place(q0)
+    before = [data.site_xmat[i].reshape(3, 3).copy() for i in sites]
+    place(q0 + dq)
+    for i, R0 in zip(sites, before):
+        R = data.site_xmat[i].reshape(3, 3)
+        rel = R @ R0.T                                       # world-frame rotation of the sole
+        angle_y = math.atan2(rel[0, 2], rel[0, 0])           # R_y(δ)[0, 2] = sin δ
+        assert angle_y == pytest.approx(k * 0.04 + 0.1 * 0.3, abs=1e-9)
+
+
+def _cassie_falls(gains, sigma=0.02, n=16, steps=500, seed=0) -> float:
+    cfg = TaskConfig(use_trajectory_generator=True, foot_lift_height=0.01,
+                     resample_commands=False, fixed_command=(0.0, 0.0, 0.0), ankle_gains=gains)
+    env = LocomotionEnv('cassie', num_envs=n, config=cfg, seed=seed)
+    rng = np.random.default_rng(seed)
+    fell = np.zeros(n, dtype=bool)
+    try:
+        for _ in range(steps):
+            r = env.step(np.tanh(sigma * rng.standard_normal((n, env.act_dim))))
+            fell |= r.info['fallen']
+    finally:
+        env.close()
+    return float(fell.mean())
+
+
+def test_ankle_term_lets_cassie_step_under_exploration_noise():
+    """Cassie stepping in place on the 1 cm reference lift under i.i.d. action noise
+    σ = 0.02: most robots fall forwards or backwards without the term, few with it."""
+    without, with_ = _cassie_falls((0.0, 0.0)), _cassie_falls((-0.3, 0.2))
+    assert without >= 0.4 and with_ <= 0.2, (without, with_)

@@ -71,3 +71,6 @@ mirror:
            left_hip_roll, left_hip_yaw, left_hip_pitch, left_knee, left_toe]
   signs: [1, 1, 1, 1, 1,  1, 1, 1, 1, 1]
   legs: [right, left]
+# per leg, the joint that pitches the sole about the base y axis (the ankle term of the task,
+# TaskConfig.ankle_gains; checked against the model's joint axes)
+ankle_joints: [left_toe, right_toe]

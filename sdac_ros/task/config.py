@@ -66,6 +66,16 @@ class TaskConfig:
     feedback, as in policies modulating trajectory generators); it makes the open-loop trot
     survive exploration noise (session-9 record). Units: k_φ, k_θ 1; k_φ̇, k_θ̇ s."""
 
+    ankle_gains: tuple[float, float] = (0.0, 0.0)
+    """(k_θ, k_θ̇) of an ankle term (both 0 = off, the paper), added to the action before the
+    action filter like the levelling term: each leg's ankle joint (the robot's `ankle_joints`,
+    sim_bridge/robot.py) turns its sole about the base's +y axis by k_θ·θ + k_θ̇·ω_y rad
+    (θ the pitch from the observed gravity, positive nose-down; ω_y the base pitch rate).
+    The ankle strategy of biped balance: with k_θ̇ > 0 the sole presses its toe down while the
+    base pitches forward. A deviation from the paper's task, for robots with flat feet: it
+    makes Cassie's open-loop stepping survive 4x the exploration noise (session-10 record).
+    Units: k_θ 1, k_θ̇ s. Needs the robot's `ankle_joints`."""
+
     mirror: bool = False
     """Left/right mirroring (the public code's; off here by default, as the shipped
     Mini-Cheetah policy was trained without it): while sin φ_0 < 0 (the second half of leg
@@ -127,6 +137,10 @@ class TaskConfig:
                 math.isfinite(float(k)) for k in self.attitude_gains):
             raise ValueError('attitude_gains needs 4 finite values (k_roll, k_roll_rate, '
                              f'k_pitch, k_pitch_rate), got {self.attitude_gains!r}')
+        if len(self.ankle_gains) != 2 or not all(
+                math.isfinite(float(k)) for k in self.ankle_gains):
+            raise ValueError('ankle_gains needs 2 finite values (k_pitch, k_pitch_rate), '
+                             f'got {self.ankle_gains!r}')
         if self.observation_noise_std < 0.0:
             raise ValueError('observation_noise_std must be >= 0, '
                              f'got {self.observation_noise_std}')

@@ -60,6 +60,16 @@ def foot_lift_offsets(spec, height: float, iterations: int = 50) -> np.ndarray:
     return offsets
 
 
+def ankle_axis_signs(spec) -> np.ndarray:
+    """Per leg, s_i = +1 or −1: the ankle joint's axis is s_i × the base's y axis (at the
+    standing pose, base level), so s_i·δ on the joint turns the sole by δ about +y."""
+    mj, data, place, _ = posed_model(spec)
+    place(np.asarray(spec.default_q, dtype=np.float64))
+    R = data.xmat[mj.body(spec.base_body).id].reshape(3, 3)
+    return np.array([np.sign((R.T @ data.xaxis[mj.joint(spec.joint_names[j]).id])[1])
+                     for j in spec.ankle_joints])
+
+
 #: lift used to linearise the levelling term's leg offsets, m
 _LEVEL_H = 0.01
 
@@ -99,6 +109,15 @@ class LocomotionController:
             self.attitude = (foot_lift_offsets(spec, _LEVEL_H) / _LEVEL_H,
                              standing_feet(spec)[:, :2],          # base at x = y = 0
                              np.asarray(cfg.attitude_gains, dtype=np.float64))
+        #: ankle term (TaskConfig.ankle_gains): the ankle joints' indices (n_legs,), the sign
+        #: s_i of each one's axis along the base y axis, and (k_θ, k_θ̇); or None (off)
+        self.ankle = None
+        if any(float(k) != 0.0 for k in cfg.ankle_gains):
+            if spec.ankle_joints is None:
+                raise ValueError(f'ankle_gains {tuple(cfg.ankle_gains)} need the robot\'s '
+                                 f'ankle_joints ({spec.source} has none)')
+            self.ankle = (np.asarray(spec.ankle_joints), ankle_axis_signs(spec),
+                          np.asarray(cfg.ankle_gains, dtype=np.float64))
         n = self.n_joints
         self._att = np.zeros((self.num, 4))          # (φ, ω_x, θ, ω_y) of the last observation
         self._a_f = np.zeros((self.num, n))                           # filtered action a_f
@@ -257,7 +276,7 @@ class LocomotionController:
         self._last_q[rows] = state.joint_pos
         self._last_qd[rows] = state.joint_vel
         self._last_cmd[rows] = command
-        if self.attitude is not None:
+        if self.attitude is not None or self.ankle is not None:
             # roll φ and pitch θ of R = R_z(ψ)·R_y(θ)·R_x(φ) from g_b = R_wbᵀ·(0, 0, −1) =
             # (sin θ, −sin φ·cos θ, −cos φ·cos θ); base-frame rates ω_x, ω_y
             g = gn[:, :3] / gn[:, 3:]
@@ -275,6 +294,24 @@ class LocomotionController:
         pitch = k[2] * att[:, 2] + k[3] * att[:, 3]
         dz = roll[:, None] * xy[None, :, 1] - pitch[:, None] * xy[None, :, 0]   # (m, n_legs)
         return dz @ J
+
+    def ankle_offsets(self, att: np.ndarray) -> np.ndarray:
+        """Joint offsets (m, n) of the ankle term for att = (φ, ω_x, θ, ω_y) (m, 4): ankle
+        joint j_i of leg i moves by s_i·(k_θ·θ + k_θ̇·ω_y), s_i = ±1 its axis along base +y,
+        so the sole turns about +y by k_θ·θ + k_θ̇·ω_y."""
+        idx, sign, k = self.ankle
+        out = np.zeros((att.shape[0], self.n_joints))
+        out[:, idx] = (k[0] * att[:, 2] + k[1] * att[:, 3])[:, None] * sign[None]
+        return out
+
+    def feedback(self, att: np.ndarray) -> np.ndarray:
+        """The reference's attitude feedback (levelling + ankle terms), joint offsets (m, n)."""
+        out = np.zeros((att.shape[0], self.n_joints))
+        if self.attitude is not None:
+            out += self.levelling(att)
+        if self.ankle is not None:
+            out += self.ankle_offsets(att)
+        return out
 
     # ------------------------------------------------------------------ action
     def action_to_target(self, actions, t, idx=None, validate: bool = True) -> np.ndarray:
@@ -302,8 +339,9 @@ class LocomotionController:
                 p, s = self.mirror[2], self.mirror[3]
                 actions = np.array(actions, dtype=np.float64, copy=True)
                 actions[flip] = actions[flip][:, p] * s
-        if self.attitude is not None:   # the levelling term joins the action before the filter
-            actions = actions + self.levelling(self._att[rows]) / self.q_span
+        if self.attitude is not None or self.ankle is not None:
+            # the levelling and ankle terms join the action before the filter
+            actions = actions + self.feedback(self._att[rows]) / self.q_span
         beta = self.config.action_filter
         # a_f ← (1 − β)·a_f + β·a
         if idx is None:

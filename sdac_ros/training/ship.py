@@ -147,11 +147,17 @@ _TASK_NOTES = {
     'attitude_gains': 'levelling term [k_φ, k_φ̇, k_θ, k_θ̇] = {attitude_gains} in the reference '
                       '(a deviation from the paper\'s task: the reference has attitude '
                       'feedback)',
+    'ankle_gains': 'ankle term [k_θ, k_θ̇] = {ankle_gains} in the reference (a deviation from '
+                   'the paper\'s task: the soles have pitch feedback)',
     'mirror': 'left/right mirroring of observation and action (as in the public code)',
     'command_focus_fraction': '{command_focus_fraction} of the training episodes draw their '
                               'command from {command_focus_ranges} (training distribution '
                               'only; the evaluation uses the full ranges)',
 }
+
+
+#: gain fields: a setting departs from the paper only if some gain is non-zero
+_GAINS = ('attitude_gains', 'ankle_gains')
 
 
 def _task_lines(task: dict) -> list[str]:
@@ -162,9 +168,10 @@ def _task_lines(task: dict) -> list[str]:
     lines = []
     for field, note in _TASK_NOTES.items():
         if getattr(cfg, field) != getattr(default, field) and (
-                field != 'attitude_gains' or any(float(k) for k in cfg.attitude_gains)):
+                field not in _GAINS or any(float(k) for k in getattr(cfg, field))):
             lines.append('  - ' + note.format(**{k: getattr(cfg, k) for k in
                                                  ('foot_lift_height', 'attitude_gains',
+                                                  'ankle_gains',
                                                   'command_focus_fraction',
                                                   'command_focus_ranges')}))
     return lines
