@@ -67,6 +67,7 @@ setup(
             'sdac-export = sdac_ros.training.export:main',
             'sdac-video = sdac_ros.training.video:main',
             'sdac-ship = sdac_ros.training.ship:main',
+            'sdac-carry = sdac_ros.training.carry:main',
         ],
     },
 )

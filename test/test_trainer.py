@@ -255,3 +255,32 @@ def test_shipped_training_recipes_are_valid(name):
         base = TrainConfig.from_yaml(config_dir() / 'train.yaml')
         assert cfg.num_envs == base.num_envs
         assert cfg.sdac['critic_epochs'] == base.sdac['critic_epochs']   # inherited
+
+
+def test_carried_run_goes_on_from_a_small_checkpoint(tmp_path, capsys):
+    """sdac-carry drops the replay (the part that does not fit a repository); a run
+    warm-started from the carried state continues the source's counters, networks and
+    learning curve, and refills the replay before its next update."""
+    from sdac_ros.agent import checkpoint
+    from sdac_ros.training.carry import main as carry_main
+    source = Trainer(tiny(tmp_path / 'src', 2 * 4 * 50, resume=False))
+    run(source)
+    assert carry_main([str(tmp_path / 'src'), '--out', str(tmp_path / 'carried')]) == 0
+    assert 'init-from' in capsys.readouterr().out
+    tensors, meta = checkpoint.load_file(tmp_path / 'carried' / 'checkpoint.safetensors')
+    full, _ = checkpoint.load_file(tmp_path / 'src' / 'checkpoint.safetensors')
+    assert meta['include_replay'] is False and not any(k.startswith('replay.') for k in tensors)
+    assert set(tensors) == {k for k in full if not k.startswith('replay.')}
+    assert (tmp_path / 'carried' / 'progress.csv').is_file()
+    go_on = Trainer(tiny(tmp_path / 'next', 4 * 4 * 50, init_from=str(tmp_path / 'carried')))
+    assert go_on.steps == source.steps and go_on.updates == source.updates
+    torch.testing.assert_close(actor_params(go_on), actor_params(source))
+    assert len(go_on.agent.replay) == 0
+    run(go_on)
+    assert go_on.steps == 4 * 4 * 50 and go_on.updates > source.updates
+    with open(tmp_path / 'next' / 'progress.csv') as f:
+        assert [int(r['steps']) for r in csv.DictReader(f)] == [200, 400, 600, 800]
+    # bad input: no checkpoint, or writing over the run itself
+    assert carry_main([str(tmp_path / 'missing')]) == 2
+    assert carry_main([str(tmp_path / 'src'), '--out', str(tmp_path / 'src')]) == 2
+    assert 'error' in capsys.readouterr().err
