@@ -284,3 +284,48 @@ def test_carried_run_goes_on_from_a_small_checkpoint(tmp_path, capsys):
     assert carry_main([str(tmp_path / 'missing')]) == 2
     assert carry_main([str(tmp_path / 'src'), '--out', str(tmp_path / 'src')]) == 2
     assert 'error' in capsys.readouterr().err
+
+
+def test_warm_start_from_a_policy_file_with_critic_warmup(tmp_path, caplog):
+    """init_policy takes a policy file's actor and normaliser (critics fresh); the first
+    critic_warmup_updates updates leave the actor alone, later ones step it."""
+    from sdac_ros.agent import Policy
+    source = Trainer(tiny(tmp_path / 'src', 2 * 4 * 50, resume=False))
+    run(source)
+    pol_path = tmp_path / 'policy.safetensors'
+    pol_path.write_bytes(source.policy_bytes())
+    cfg = tiny(tmp_path / 'ft', 4 * 4 * 50, init_policy=str(pol_path), critic_warmup_updates=2)
+    cfg.task['mirror'] = True                                  # differs from the policy's task
+    with caplog.at_level('WARNING'):
+        ft = Trainer(cfg)
+    assert 'mirror' in caplog.text
+    assert ft.steps == 0 and ft.updates == 0 and len(ft.agent.replay) == 0
+    theta0 = actor_params(source)
+    torch.testing.assert_close(actor_params(ft), theta0)
+    obs = np.random.default_rng(0).standard_normal((3, ft.agent.obs_dim)).astype(np.float32)
+    np.testing.assert_allclose(ft.agent.normalizer.normalize(torch.from_numpy(obs)).numpy(),
+                               source.agent.normalizer.normalize(torch.from_numpy(obs)).numpy(),
+                               rtol=1e-5, atol=1e-5)
+    rows = run(ft)
+    warm = [r for r in rows if r.get('step/warmup')]
+    assert warm, 'no warm-up update was logged'
+    assert not torch.equal(actor_params(ft), theta0)           # later updates stepped it
+    assert ft.lineage[0]['policy'] and ft.lineage[0]['from'] == str(pol_path)
+    # check the warm-up alone: 2 updates, no policy step
+    cfg2 = tiny(tmp_path / 'ft2', 200 + 2 * 100, init_policy=str(pol_path),
+                critic_warmup_updates=100)
+    ft2 = Trainer(cfg2)
+    run(ft2)
+    assert ft2.updates >= 1
+    torch.testing.assert_close(actor_params(ft2), theta0)
+    # bad input
+    with pytest.raises(ValueError, match='exclusive'):
+        tiny(tmp_path / 'x', 10, init_policy=str(pol_path), init_from=str(tmp_path / 'src'))
+    with pytest.raises(ValueError, match='critic_warmup_updates'):
+        tiny(tmp_path / 'x', 10, critic_warmup_updates=-1)
+    with pytest.raises(FileNotFoundError):
+        Trainer(tiny(tmp_path / 'y', 10, init_policy=str(tmp_path / 'missing.safetensors')))
+    wide = tiny(tmp_path / 'z', 10, init_policy=str(pol_path))
+    wide.sdac['actor_hidden'] = (32, 32)
+    with pytest.raises(ValueError, match='does not match'):
+        Trainer(wide)

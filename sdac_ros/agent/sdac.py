@@ -292,8 +292,9 @@ class SDAC:
             out.append(m1 + s_alpha * torch.sqrt((m2 - m1.square()).clamp_min(_VAR_FLOOR)))
         return torch.stack(out)
 
-    def update(self) -> dict[str, float]:
-        """One SDAC update; returns a dict of floats (losses, F_k, d_k, J, KL, step, timings)."""
+    def update(self, policy_step: bool = True) -> dict[str, float]:
+        """One SDAC update; returns a dict of floats (losses, F_k, d_k, J, KL, step, timings).
+        policy_step=False: TD(λ) targets and critic epochs only (critic warm-up)."""
         cfg = self.cfg
         if not self.replay.can_sample(cfg.segment_length):
             raise ValueError(f'update: the replay holds no stream with segment_length = '
@@ -355,7 +356,10 @@ class SDAC:
             stats[f'critic_loss/{name}'] = float(losses[i]) if losses is not None else math.nan
 
         # (4) policy step; (5) entropy coefficient --------------------------------------------
-        if cfg.policy_states > 0:
+        if not policy_step:       # warm-up: no policy step (kind 'none', flagged)
+            stats.update({f'step/{kind}': float(kind == 'none') for kind in STEP_KINDS})
+            stats['step/warmup'] = 1.0
+        elif cfg.policy_states > 0:
             # independent replay states: a low-variance F_k (see SDACConfig.policy_states)
             stats.update(self._policy_step(*self.sample_policy_states(cfg.policy_states)))
         else:
@@ -595,6 +599,29 @@ class SDAC:
         stats['time/policy_direction'] = times[2] - times[1]
         stats['time/line_search'] = times[3] - times[2]
         return stats
+
+    def load_policy(self, tensors: dict[str, torch.Tensor]) -> None:
+        """Take the actor and the observation normaliser of a policy file (`export_policy`'s
+        tensors, e.g. Policy.tensors()); critics, optimisers and replay are left as they are.
+        The normaliser gets the file's mean and std with count = obs_norm_freeze_after (the
+        file's statistics then stay fixed, as they were for a policy trained that long) or
+        10⁶ samples when it never freezes."""
+        actor = {k[len('actor.'):]: v for k, v in tensors.items() if k.startswith('actor.')}
+        mine = self.actor.state_dict()
+        shapes = {k: tuple(v.shape) for k, v in actor.items()}
+        if shapes != {k: tuple(v.shape) for k, v in mine.items()}:
+            raise ValueError(f'init_policy: the policy\'s actor {shapes} does not match this '
+                             f'agent\'s {{k: tuple(v.shape) for k, v in mine.items()}} '
+                             f'(actor_hidden, obs and action sizes must agree)')
+        self.actor.load_state_dict({k: v.to(mine[k].device, mine[k].dtype)
+                                    for k, v in actor.items()})
+        norm = self.normalizer
+        mean = tensors['obs_norm.mean'].double().numpy()
+        std = tensors['obs_norm.std'].double().numpy()
+        count = norm.freeze_after if norm.freeze_after is not None else 1_000_000
+        norm.mean = mean.copy()
+        norm.m2 = np.maximum(std ** 2 - norm.eps, 0.0) * count      # var = m2 / count
+        norm.count = int(count)
 
     # --- export -------------------------------------------------------------------------------
     def export_policy(self) -> dict[str, torch.Tensor]:

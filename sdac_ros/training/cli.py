@@ -42,6 +42,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--init-from', dest='init_from', metavar='CHECKPOINT',
                    help='warm start a new run_dir from another run\'s checkpoint (or run '
                         'folder) with this run\'s settings')
+    p.add_argument('--init-policy', dest='init_policy', metavar='POLICY',
+                   help='warm start a new run_dir\'s actor and normaliser from a policy file '
+                        '(critics fresh; see --critic-warmup-updates)')
+    p.add_argument('--critic-warmup-updates', dest='critic_warmup_updates', type=int,
+                   help='the first N updates train the critics only')
     p.add_argument('--task', dest='task_set', action='append', default=[], metavar='KEY=VALUE',
                    help='override a TaskConfig field (YAML value), e.g. '
                         'use_trajectory_generator=true; repeatable')

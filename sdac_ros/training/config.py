@@ -57,6 +57,15 @@ class TrainConfig:
     checkpoint of another run (networks, optimisers, normaliser, replay, RNG, step counters,
     evaluation history and its CSV logs) with *this* run's SDAC settings, e.g. a cheaper
     critic schedule. The network architecture must match. None: start from scratch."""
+    init_policy: str | None = None
+    """Warm start the actor (weights and log-std) and the observation normaliser from a
+    policy file, e.g. a shipped `policies/<robot>.safetensors` or a run's candidate, when
+    run_dir has no checkpoint yet; critics, optimisers and replay start fresh (what a policy
+    file does not hold). Pair with `critic_warmup_updates` so the fresh critics learn the
+    policy's values before they steer it. The architecture must match. None: off."""
+    critic_warmup_updates: int = 0
+    """The run's first this many updates train the critics only (no policy step); for
+    `init_policy`, whose critics start untrained. 0: every update steps the policy."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False
@@ -71,6 +80,12 @@ class TrainConfig:
             raise ValueError(f'total_steps must be >= 0, got {self.total_steps}')
         if self.preset not in ('fast', 'paper'):
             raise ValueError(f"preset must be 'fast' or 'paper', got {self.preset!r}")
+        if self.init_policy and self.init_from:
+            raise ValueError('init_policy and init_from are exclusive: a checkpoint already '
+                             'holds the actor')
+        if self.critic_warmup_updates < 0:
+            raise ValueError(f'critic_warmup_updates must be >= 0, got '
+                             f'{self.critic_warmup_updates}')
         if self.collector not in ('local', 'topic'):
             raise ValueError(f"collector must be 'local' or 'topic', got {self.collector!r}")
         if self.device not in ('auto', 'cpu', 'cuda') and not self.device.startswith('cuda:'):

@@ -36,6 +36,12 @@ def _lineage_lines(trainer: dict) -> list[str]:
     """Card lines for a run warm-started (init_from) from other runs' checkpoints."""
     lines = []
     for seg in trainer.get('lineage', []):
+        if seg.get('policy'):
+            lines.append(f'- warm start: actor and observation normaliser from the policy '
+                         f'`{seg["from"]}` (trained {seg.get("policy_steps") or 0:,d} steps, '
+                         f'preset `{seg.get("preset")}`); critics trained from scratch here, '
+                         f'and the step count above is this run\'s only')
+            continue
         lines.append(f'- warm start: the first {seg["steps"]:,d} steps are `{seg["from"]}` '
                      f'(preset `{seg.get("preset")}`, overrides '
                      f'`{json.dumps(seg.get("sdac", {}))}`); the overrides above apply after')

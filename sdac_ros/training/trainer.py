@@ -48,6 +48,11 @@ def build_sdac_config(cfg: TrainConfig, num_costs_limits=None):
     return SDACConfig.from_dict(values)
 
 
+def _as_list(v: Any) -> Any:
+    """Tuples and lists compare equal (YAML gives lists, dataclass defaults tuples)."""
+    return [_as_list(x) for x in v] if isinstance(v, (list, tuple)) else v
+
+
 def _row_steps(row: dict[str, Any]) -> float:
     try:
         return float(row.get('steps', 0) or 0)
@@ -151,6 +156,8 @@ class Trainer:
         else:
             self.agent = SDAC(obs_dim, act_dim, num_costs, self.sdac_cfg, num_streams=streams,
                               device=cfg.device)
+            if cfg.init_policy:
+                self._init_policy(Path(cfg.init_policy))
         # rows after the checkpoint's step were logged by a run that was then killed
         self.logger = CsvLog(self.run_dir / 'progress.csv', max_steps=self.steps)
         self.eval_log = CsvLog(self.run_dir / 'eval.csv', max_steps=self.steps)
@@ -200,6 +207,32 @@ class Trainer:
             if (src.parent / name).is_file() and not (self.run_dir / name).is_file():
                 shutil.copyfile(src.parent / name, self.run_dir / name)
         log.info('warm start from %s at %d steps with this run\'s settings', src, self.steps)
+
+    def _init_policy(self, src: Path) -> None:
+        """Warm start the actor and normaliser from a policy file (critics fresh)."""
+        from sdac_ros.agent import Policy
+        from sdac_ros.task import TaskConfig
+
+        policy = Policy.from_file(src)                       # FileNotFoundError / ValueError
+        robot = policy.info.get('robot')
+        if robot is not None and robot != self.spec.name:
+            raise ValueError(f'init_policy: {src} is a policy for {robot!r}, this run trains '
+                             f'{self.spec.name!r}')
+        self.agent.load_policy(policy.tensors())
+        # the task settings the policy was trained with (the evaluation's command focus aside)
+        theirs = TaskConfig(**policy.info.get('task', {})).__dict__
+        mine = self.task_cfg.__dict__
+        diff = sorted(k for k in mine if not k.startswith('command_focus')
+                      and _as_list(mine[k]) != _as_list(theirs.get(k)))
+        if diff:
+            log.warning('init_policy: this run\'s task differs from the policy\'s in %s',
+                        ', '.join(f'{k}={mine[k]!r} (policy {theirs.get(k)!r})' for k in diff))
+        self.lineage = [{'from': str(src), 'steps': 0, 'policy': True,
+                         'policy_steps': policy.info.get('steps'),
+                         'sdac': {}, 'preset': policy.info.get('preset')}]
+        log.info('actor and normaliser from %s (its %s steps); critics fresh, the first %d '
+                 'updates train them only', src, policy.info.get('steps'),
+                 self.cfg.critic_warmup_updates)
 
     def _trainer_state(self) -> str:
         return json.dumps({'steps': self.steps, 'updates': self.updates, 'rounds': self.rounds,
@@ -275,7 +308,8 @@ class Trainer:
                 self.steps_since_update += n
                 if self._update_due(self.sdac_cfg.random_start_steps):
                     self.steps_since_update = 0
-                    stats = self.agent.update()
+                    stats = self.agent.update(
+                        policy_step=self.updates >= self.cfg.critic_warmup_updates)
                     self.updates += 1
                     pending.append(stats)
             self.rounds += 1
@@ -408,7 +442,7 @@ class Trainer:
             return None
         t0 = time.perf_counter()
         self.steps_since_update = 0
-        stats = self.agent.update()
+        stats = self.agent.update(policy_step=self.updates >= self.cfg.critic_warmup_updates)
         self.updates += 1
         self.elapsed += time.perf_counter() - t0
         stats = {**stats, 'steps': self.steps, 'updates': self.updates,
