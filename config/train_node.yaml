@@ -22,6 +22,8 @@
     checkpoint_every: 1          # local: episode rounds; topic: updates between checkpoints
     resume: true                 # continue from run_dir/checkpoint.safetensors if present
     init_from: ''                # warm start from another run's checkpoint ('' = scratch)
+    init_policy: ''              # warm start the actor from a policy file ('' = off)
+    critic_warmup_updates: 0     # the first N updates train the critics only
     collector: local             # local (in-process fleet) | topic (/sdac/transitions)
     tensorboard: false           # also TensorBoard scalars in run_dir/tb
     # --- the node ---

@@ -58,9 +58,10 @@ def test_parameters_cover_train_config_and_yaml_files():
         assert f.name in defaults, f'TrainConfig.{f.name} has no train_node parameter'
         if f.name in ('sdac', 'task'):
             assert yaml.safe_load(defaults[f.name]) == getattr(base, f.name)
-        elif f.name not in ('run_dir', 'init_from'):
+        elif f.name not in ('run_dir', 'init_from', 'init_policy'):
             assert defaults[f.name] == getattr(base, f.name), f.name
     assert defaults['init_from'] == '' and base.init_from is None      # '' = None
+    assert defaults['init_policy'] == '' and base.init_policy is None
     for name, declared in (('train_node', defaults),
                            ('record_node', {k: v[0] for k, v in
                                             record_node.PARAMETERS.items()})):

@@ -63,6 +63,10 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
     'resume': ('continue from run_dir/checkpoint.safetensors when it exists', None),
     'init_from': ("warm start a new run_dir from another run's checkpoint (or run folder) "
                   "with this run's SDAC settings; '' = from scratch", None),
+    'init_policy': ("warm start a new run_dir's actor and normaliser from a policy file "
+                    "(critics fresh); '' = off", None),
+    'critic_warmup_updates': ('the first this many updates train the critics only',
+                              (0, 2**31 - 1)),
     'collector': ('local: in-process fleet; topic: transitions from /sdac/transitions',
                   ('local', 'topic')),
     'tensorboard': ('also write TensorBoard scalars to run_dir/tb (if torch.utils.tensorboard '
@@ -102,6 +106,7 @@ def parameter_defaults() -> dict[str, Any]:
         out[name] = _dump_mapping(value) if name in _STRING_MAPPINGS else value
     out['run_dir'] = ''
     out['init_from'] = ''                       # ROS parameters have no None
+    out['init_policy'] = ''
     out.update({name: default for name, (default, _, _) in NODE_PARAMETERS.items()})
     return out
 
@@ -157,8 +162,9 @@ def train_config_from_params(values: Mapping[str, Any]):
         if name in _STRING_MAPPINGS:
             value = parse_mapping(name, value) if isinstance(value, str) else dict(value)
         kwargs[name] = value
-    if 'init_from' in kwargs:
-        kwargs['init_from'] = str(kwargs['init_from']) or None
+    for name in ('init_from', 'init_policy'):   # '' = None
+        if name in kwargs:
+            kwargs[name] = str(kwargs[name]) or None
     if not kwargs.get('run_dir'):
         # runs/<robot name>: the file stem when the robot is given as a YAML path
         robot = str(kwargs.get('robot', TrainConfig().robot))
