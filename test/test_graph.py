@@ -297,10 +297,15 @@ def test_realtime_mode_runs_at_wall_rate():
         g.close()
 
 
-def test_shipped_laikago_policy_walks_in_the_graph():
-    """The shipped Laikago policy (mirroring and the levelling term on, from its metadata)
-    drives the simulated robot forward over DDS without a fall: the task settings travel
-    with the policy file into policy_node's controller."""
+@pytest.mark.parametrize('robot,vx,min_dx,min_z', [
+    ('laikago_kp200', 1.0, 2.0, 0.3),   # ≈ 0.76 m/s at a 1 m/s command
+    ('cassie', 0.5, 0.2, 0.7),          # the interim policy: ≈ 0.1 m/s at 0.5 m/s
+])
+def test_shipped_policy_walks_in_the_graph(robot, vx, min_dx, min_z):
+    """A shipped policy with non-paper task settings (Laikago: mirroring and the levelling
+    term; Cassie: mirroring and the ankle term, all from the policy's metadata) drives the
+    simulated robot forward over DDS without a fall: the task settings travel with the
+    policy file into policy_node's controller."""
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
@@ -309,13 +314,12 @@ def test_shipped_laikago_policy_walks_in_the_graph():
     try:
         g.start_probe()
         g.record('/diagnostics', DiagnosticArray)
-        g.spawn('sim_bridge.node', 'sim_bridge_node', mode='lockstep', robot='laikago_kp200')
-        g.spawn('sdac_ros.nodes.policy_node', 'policy_node', robot='laikago_kp200',
-                use_sim_time=True)
+        g.spawn('sim_bridge.node', 'sim_bridge_node', mode='lockstep', robot=robot)
+        g.spawn('sdac_ros.nodes.policy_node', 'policy_node', robot=robot, use_sim_time=True)
         odom = g.record('odom', Odometry, qos=1000)
         pub = g.node.create_publisher(Twist, 'cmd_vel', 10)
         cmd = Twist()
-        cmd.linear.x = 1.0
+        cmd.linear.x = vx
 
         def sim_time() -> float:
             if not odom:
@@ -331,8 +335,8 @@ def test_shipped_laikago_policy_walks_in_the_graph():
         assert sim_time() >= 8.0, f'only {sim_time():.1f} s of sim time in 120 s'
         x = np.array([m.pose.pose.position.x for _, m in odom])
         z = np.array([m.pose.pose.position.z for _, m in odom])
-        assert x[-1] - x[0] > 2.0, (x[0], x[-1])          # ≈ 0.76 m/s at a 1 m/s command
-        assert z.min() > 0.3, z.min()                      # it stayed up
+        assert x[-1] - x[0] > min_dx, (x[0], x[-1])
+        assert z.min() > min_z, z.min()                    # it stayed up
         robot = [st[2] for _, st in g.diagnostics(': robot')]
         assert robot and all(str(v.get('fallen')).lower() == 'false' for v in robot), robot[-1:]
     finally:
