@@ -447,17 +447,18 @@ def load_robot(name_or_path: str | Path) -> RobotSpec:
         substeps=substeps, source=path, actuator_kp_from_yaml=kp_from_yaml)
     model = _compile(spec)
     check_against_model(spec, model)
-    if 'mirror' in r.raw:   # after the names are known to be the model's
-        spec = dataclasses.replace(spec, mirror=_read_mirror(r, joint_names, leg_names, lo,
-                                                             hi, q0))
-        check_against_model(spec, model)
+    # the optional fields, read once the names are known to be the model's
+    extra: dict[str, Any] = {}
+    if 'mirror' in r.raw:
+        extra['mirror'] = _read_mirror(r, joint_names, leg_names, lo, hi, q0)
     if 'ankle_joints' in r.raw:
         names = r.names('ankle_joints', len(leg_names))
-        missing = [a for a in names if a not in joint_names]
-        if missing or len(set(names)) != len(names):
+        if any(a not in joint_names for a in names):
             raise r.err('ankle_joints', f'expected {len(leg_names)} distinct names from '
-                                        f'joint_names, got {names}')
-        spec = dataclasses.replace(spec, ankle_joints=tuple(joint_names.index(a) for a in names))
+                                        f'joint_names, got {list(names)}')
+        extra['ankle_joints'] = tuple(joint_names.index(a) for a in names)
+    if extra:
+        spec = dataclasses.replace(spec, **extra)
         check_against_model(spec, model)
     return spec
 

@@ -609,10 +609,10 @@ class SDAC:
         actor = {k[len('actor.'):]: v for k, v in tensors.items() if k.startswith('actor.')}
         mine = self.actor.state_dict()
         shapes = {k: tuple(v.shape) for k, v in actor.items()}
-        if shapes != {k: tuple(v.shape) for k, v in mine.items()}:
+        want = {k: tuple(v.shape) for k, v in mine.items()}
+        if shapes != want:
             raise ValueError(f'init_policy: the policy\'s actor {shapes} does not match this '
-                             f'agent\'s {{k: tuple(v.shape) for k, v in mine.items()}} '
-                             f'(actor_hidden, obs and action sizes must agree)')
+                             f'agent\'s {want} (actor_hidden, obs and action sizes must agree)')
         self.actor.load_state_dict({k: v.to(mine[k].device, mine[k].dtype)
                                     for k, v in actor.items()})
         norm = self.normalizer

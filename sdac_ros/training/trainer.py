@@ -220,7 +220,11 @@ class Trainer:
                              f'{self.spec.name!r}')
         self.agent.load_policy(policy.tensors())
         # the task settings the policy was trained with (the evaluation's command focus aside)
-        theirs = TaskConfig(**policy.info.get('task', {})).__dict__
+        try:
+            theirs = TaskConfig(**policy.info.get('task', {})).__dict__
+        except (TypeError, ValueError) as exc:      # a policy from another version
+            log.warning('init_policy: cannot read the policy\'s task settings: %s', exc)
+            theirs = {}
         mine = self.task_cfg.__dict__
         diff = sorted(k for k in mine if not k.startswith('command_focus')
                       and _as_list(mine[k]) != _as_list(theirs.get(k)))
