@@ -70,11 +70,14 @@ def test_levelling_reads_roll_and_pitch_from_the_observed_state():
         env.close()
 
 
-def _falls(gains, sigma=0.05, n=16, steps=300) -> float:
-    cfg = TaskConfig(use_trajectory_generator=True, foot_lift_height=0.05,
-                     resample_commands=False, fixed_command=(0.0, 0.0, 0.0),
-                     attitude_gains=gains)
-    env = LocomotionEnv('laikago_kp200', num_envs=n, config=cfg, seed=0)
+def _falls(robot: str, sigma: float, lift: float, n: int = 16, steps: int = 300,
+           **feedback) -> float:
+    """Fraction of n robots stepping in place open loop (reference lift `lift` m, zero
+    command) under i.i.d. action noise a = tanh(σ·ε) that fall within `steps` control steps;
+    `feedback`: attitude_gains / ankle_gains."""
+    cfg = TaskConfig(use_trajectory_generator=True, foot_lift_height=lift,
+                     resample_commands=False, fixed_command=(0.0, 0.0, 0.0), **feedback)
+    env = LocomotionEnv(robot, num_envs=n, config=cfg, seed=0)
     rng = np.random.default_rng(0)
     fell = np.zeros(n, dtype=bool)
     try:
@@ -89,7 +92,8 @@ def _falls(gains, sigma=0.05, n=16, steps=300) -> float:
 def test_levelling_lets_the_open_loop_trot_survive_exploration_noise():
     """Laikago (kp 200) trotting in place on the 5 cm reference lift under i.i.d. action
     noise σ = 0.05: nearly every robot rolls over without the term, few with it."""
-    without, with_ = _falls((0.0, 0.0, 0.0, 0.0)), _falls((3.0, 0.3, 3.0, 0.3))
+    without = _falls('laikago_kp200', 0.05, 0.05, attitude_gains=(0.0, 0.0, 0.0, 0.0))
+    with_ = _falls('laikago_kp200', 0.05, 0.05, attitude_gains=(3.0, 0.3, 3.0, 0.3))
     assert without >= 0.75 and with_ <= 0.25, (without, with_)
 
 
@@ -145,23 +149,9 @@ def test_ankle_term_turns_each_sole_about_base_y():
         assert angle_y == pytest.approx(k * 0.04 + 0.1 * 0.3, abs=1e-9)
 
 
-def _cassie_falls(gains, sigma=0.02, n=16, steps=500, seed=0) -> float:
-    cfg = TaskConfig(use_trajectory_generator=True, foot_lift_height=0.01,
-                     resample_commands=False, fixed_command=(0.0, 0.0, 0.0), ankle_gains=gains)
-    env = LocomotionEnv('cassie', num_envs=n, config=cfg, seed=seed)
-    rng = np.random.default_rng(seed)
-    fell = np.zeros(n, dtype=bool)
-    try:
-        for _ in range(steps):
-            r = env.step(np.tanh(sigma * rng.standard_normal((n, env.act_dim))))
-            fell |= r.info['fallen']
-    finally:
-        env.close()
-    return float(fell.mean())
-
-
 def test_ankle_term_lets_cassie_step_under_exploration_noise():
     """Cassie stepping in place on the 1 cm reference lift under i.i.d. action noise
     σ = 0.02: most robots fall forwards or backwards without the term, few with it."""
-    without, with_ = _cassie_falls((0.0, 0.0)), _cassie_falls((-0.3, 0.2))
+    without = _falls('cassie', 0.02, 0.01, steps=500, ankle_gains=(0.0, 0.0))
+    with_ = _falls('cassie', 0.02, 0.01, steps=500, ankle_gains=(-0.3, 0.2))
     assert without >= 0.4 and with_ <= 0.2, (without, with_)
