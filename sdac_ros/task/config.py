@@ -103,6 +103,12 @@ class TaskConfig:
     the robot's range, checked by LocomotionEnv); keys left out use the full range."""
 
     def __post_init__(self) -> None:
+        # YAML and JSON give lists: store the tuple fields as tuples, so that a config read
+        # from a file compares equal to the same config built in code
+        for name in _TUPLE_FIELDS:
+            value = getattr(self, name)
+            if isinstance(value, list):
+                object.__setattr__(self, name, tuple(value))
         if self.episode_length < 1:
             raise ValueError(f'episode_length must be >= 1, got {self.episode_length}')
         if not 0.0 < self.action_filter <= 1.0:
@@ -144,3 +150,7 @@ class TaskConfig:
         if self.observation_noise_std < 0.0:
             raise ValueError('observation_noise_std must be >= 0, '
                              f'got {self.observation_noise_std}')
+
+
+#: TaskConfig fields held as tuples
+_TUPLE_FIELDS = ('cost_limits', 'attitude_gains', 'ankle_gains', 'fixed_command')

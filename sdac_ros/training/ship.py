@@ -162,25 +162,13 @@ _TASK_NOTES = {
 }
 
 
-#: gain fields: a setting departs from the paper only if some gain is non-zero
-_GAINS = ('attitude_gains', 'ankle_gains')
-
-
 def _task_lines(task: dict) -> list[str]:
     """Card lines naming each task setting that departs from the paper's task."""
     from sdac_ros.task import TaskConfig
-    cfg = TaskConfig(**task)
-    default = TaskConfig()
-    lines = []
-    for field, note in _TASK_NOTES.items():
-        if getattr(cfg, field) != getattr(default, field) and (
-                field not in _GAINS or any(float(k) for k in getattr(cfg, field))):
-            lines.append('  - ' + note.format(**{k: getattr(cfg, k) for k in
-                                                 ('foot_lift_height', 'attitude_gains',
-                                                  'ankle_gains',
-                                                  'command_focus_fraction',
-                                                  'command_focus_ranges')}))
-    return lines
+    cfg, default = TaskConfig(**task), TaskConfig()
+    values = {k: list(v) if isinstance(v, tuple) else v for k, v in vars(cfg).items()}
+    return ['  - ' + note.format(**values) for field, note in _TASK_NOTES.items()
+            if getattr(cfg, field) != getattr(default, field)]
 
 
 def _robot_line(name: str) -> str:

@@ -48,11 +48,6 @@ def build_sdac_config(cfg: TrainConfig, num_costs_limits=None):
     return SDACConfig.from_dict(values)
 
 
-def _as_list(v: Any) -> Any:
-    """Tuples and lists compare equal (YAML gives lists, dataclass defaults tuples)."""
-    return [_as_list(x) for x in v] if isinstance(v, (list, tuple)) else v
-
-
 def _row_steps(row: dict[str, Any]) -> float:
     try:
         return float(row.get('steps', 0) or 0)
@@ -227,7 +222,7 @@ class Trainer:
             theirs = {}
         mine = self.task_cfg.__dict__
         diff = sorted(k for k in mine if not k.startswith('command_focus')
-                      and _as_list(mine[k]) != _as_list(theirs.get(k)))
+                      and mine[k] != theirs.get(k))
         if diff:
             log.warning('init_policy: this run\'s task differs from the policy\'s in %s',
                         ', '.join(f'{k}={mine[k]!r} (policy {theirs.get(k)!r})' for k in diff))
