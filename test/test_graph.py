@@ -328,12 +328,16 @@ def test_shipped_policy_walks_in_the_graph(robot, vx, min_dx, min_z):
             return s.sec + s.nanosec * 1e-9
 
         g.spin_until(lambda: len(odom) > 5, 90.0, '/odom')
+        # the lockstep sim runs faster than real time: measure from when policy_node hears
+        # the command, not from when the publisher was made (DDS discovery takes a while)
+        g.spin_until(lambda: pub.get_subscription_count() > 0, 30.0, 'a cmd_vel subscriber')
+        i0, t0 = len(odom), sim_time()
         t_end = time.monotonic() + 120.0
-        while sim_time() < 8.0 and time.monotonic() < t_end:
+        while sim_time() < t0 + 8.0 and time.monotonic() < t_end:
             pub.publish(cmd)
             g.spin(0.05)
-        assert sim_time() >= 8.0, f'only {sim_time():.1f} s of sim time in 120 s'
-        x = np.array([m.pose.pose.position.x for _, m in odom])
+        assert sim_time() >= t0 + 8.0, f'only {sim_time() - t0:.1f} s of sim time in 120 s'
+        x = np.array([m.pose.pose.position.x for _, m in odom[i0:]])
         z = np.array([m.pose.pose.position.z for _, m in odom])
         assert x[-1] - x[0] > min_dx, (x[0], x[-1])
         assert z.min() > min_z, z.min()                    # it stayed up
