@@ -52,6 +52,24 @@ def test_log_std_clamped():
     assert float(actor.dist_params(torch.zeros(1, 2))[1].detach()) == -3.0
 
 
+def test_log_std_saturation_reports_where_the_clamp_blocks_the_gradient():
+    actor = Actor(2, 2, (4,), log_std_min=-3.0, log_std_max=1.0, head_gain=0.0)
+    obs = torch.randn(5, 2)
+    with torch.no_grad():
+        actor.head.bias[2:] = torch.tensor([0.0, 0.0])      # inside the bounds: σ free
+    assert actor.log_std_saturation(obs) == 0.0
+    with torch.no_grad():
+        actor.head.bias[2:] = torch.tensor([2.0, 0.0])      # one dim above the cap
+    assert actor.log_std_saturation(obs) == 0.5
+    # and indeed no gradient reaches the saturated dim's head bias
+    _, log_std = actor.dist_params(obs)
+    log_std.sum().backward()
+    assert actor.head.bias.grad[2] == 0.0 and actor.head.bias.grad[3] != 0.0
+    with torch.no_grad():
+        actor.head.bias[2:] = torch.tensor([-5.0, 3.0])     # below the floor and above the cap
+    assert actor.log_std_saturation(obs) == 1.0
+
+
 def test_gaussian_kl():
     m0, s0 = torch.tensor([[0.0, 1.0]]), torch.tensor([[0.0, -1.0]])
     assert float(gaussian_kl(m0, s0, m0, s0)) == pytest.approx(0.0, abs=1e-7)

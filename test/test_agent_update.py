@@ -115,9 +115,11 @@ def test_update_runs_for_every_variant(over):
     assert all(math.isfinite(v) for v in stats.values()), stats
     assert sum(stats[f'step/{k}'] for k in ('trust_region', 'recovery', 'none')) == 1.0
     for key in ('critic_loss/reward', 'critic_loss/cost0', 'critic_loss/cost1', 'F/0', 'F/1',
-                'd/0', 'J', 'kl', 'time/critic', 'time/td_targets', 'time/policy'):
+                'd/0', 'J', 'kl', 'time/critic', 'time/td_targets', 'time/policy',
+                'log_std/saturated', 'log_std/mean'):
         assert key in stats
     assert stats['d/0'] == pytest.approx(0.1 / (1 - 0.99))
+    assert 0.0 <= stats['log_std/saturated'] <= 1.0
     assert not torch.equal(critic0, parameters_to_vector(agent.critics.parameters()))
     moved = not torch.equal(params0, parameters_to_vector(agent.actor.parameters()))
     assert moved == bool(stats['line_search/accepted'])

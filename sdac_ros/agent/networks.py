@@ -80,6 +80,18 @@ class Actor(nn.Module):
         mean, log_std = out.split(self.act_dim, dim=-1)
         return mean, log_std.clamp(self.log_std_min, self.log_std_max)
 
+    def log_std_saturation(self, obs_n: torch.Tensor) -> float:
+        """Fraction of the log σ outputs (states × action dims) at or beyond a clamp bound.
+
+        Where the head's raw log σ lies outside [log_std_min, log_std_max] the clamp passes no
+        gradient: no policy step (reward, cost or entropy term) can move σ there, so σ is a
+        fixed hyperparameter (e^log_std_max when the head sits above the cap). 0 = σ is free.
+        """
+        with torch.no_grad():
+            raw = self.head(self.trunk(obs_n))[..., self.act_dim:]
+            out = (raw <= self.log_std_min) | (raw >= self.log_std_max)
+        return float(out.float().mean())
+
     def sample(self, obs_n: torch.Tensor, noise: torch.Tensor | None = None,
                deterministic: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
         """a = tanh(μ + ε·σ) with the given ε (N, A); returns (a, log π(a|s)) (N, A), (N,)."""

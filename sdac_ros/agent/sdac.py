@@ -593,6 +593,9 @@ class SDAC:
         stats['line_search/backtracks'] = float(result.n_backtracks)
         stats['line_search/step_fraction'] = float(result.step_fraction)
         stats['entropy'] = entropy
+        # σ pinned by the clamp (no gradient reaches it): 1 = σ is e^log_std_max everywhere
+        stats['log_std/saturated'] = actor.log_std_saturation(obs_n)
+        stats['log_std/mean'] = float(log_std.mean())
         stats['beta'] = self.beta
         stats['grad_norm/g'] = float(sur.g.norm())
         stats['time/policy_gradients'] = times[1] - times[0]
