@@ -37,6 +37,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--run-dir', dest='run_dir'), p.add_argument('--seed', type=int)
     p.add_argument('--total-steps', dest='total_steps', type=int)
     p.add_argument('--num-envs', dest='num_envs', type=int)
+    p.add_argument('--num-threads', dest='num_threads', type=int,
+                   help='MuJoCo rollout threads and torch threads (1 per run when two runs '
+                        'share a 2-core machine)')
     p.add_argument('--device'), p.add_argument('--eval-every', dest='eval_every', type=int)
     p.add_argument('--no-resume', dest='resume', action='store_false', default=None)
     p.add_argument('--init-from', dest='init_from', metavar='CHECKPOINT',
