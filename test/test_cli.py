@@ -121,3 +121,11 @@ def test_per_episode_rows_add_up_to_the_table(capsys):
                            'command_focus_ranges': {'vx': [0.0, 0.01]}})
     assert [r['cmd_vx'] for r in focused.per_episode] == [r['cmd_vx'] for r in rows]
     assert '| cmd v_x | mean v_x |' in capsys.readouterr().out
+
+
+def test_train_num_threads_flag_reaches_the_config(tmp_path, capsys):
+    from sdac_ros.training.cli import main as train_main
+    # a bad value is one clear line (exit 2) and creates nothing
+    assert train_main(['--num-threads', '0', '--run-dir', str(tmp_path / 'r')]) == 2
+    assert 'num_threads must be >= 1, got 0' in capsys.readouterr().err
+    assert not (tmp_path / 'r').exists()
