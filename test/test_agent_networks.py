@@ -57,17 +57,17 @@ def test_log_std_saturation_reports_where_the_clamp_blocks_the_gradient():
     obs = torch.randn(5, 2)
     with torch.no_grad():
         actor.head.bias[2:] = torch.tensor([0.0, 0.0])      # inside the bounds: σ free
-    assert actor.log_std_saturation(obs) == 0.0
+    assert actor.log_std_saturation(actor.raw_dist_params(obs)[1]) == 0.0
     with torch.no_grad():
         actor.head.bias[2:] = torch.tensor([2.0, 0.0])      # one dim above the cap
-    assert actor.log_std_saturation(obs) == 0.5
+    assert actor.log_std_saturation(actor.raw_dist_params(obs)[1]) == 0.5
     # and indeed no gradient reaches the saturated dim's head bias
     _, log_std = actor.dist_params(obs)
     log_std.sum().backward()
     assert actor.head.bias.grad[2] == 0.0 and actor.head.bias.grad[3] != 0.0
     with torch.no_grad():
         actor.head.bias[2:] = torch.tensor([-5.0, 3.0])     # below the floor and above the cap
-    assert actor.log_std_saturation(obs) == 1.0
+    assert actor.log_std_saturation(actor.raw_dist_params(obs)[1]) == 1.0
 
 
 def test_gaussian_kl():

@@ -74,22 +74,25 @@ class Actor(nn.Module):
             self.head.bias.zero_()
             self.head.bias[self.act_dim:] = float(init_log_std)
 
-    def dist_params(self, obs_n: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Pre-tanh Gaussian (mean, log_std), each (N, A); log_std clamped."""
+    def raw_dist_params(self, obs_n: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The head's outputs (mean, log_std), each (N, A), log_std before its clamp."""
         out = self.head(self.trunk(obs_n))
         mean, log_std = out.split(self.act_dim, dim=-1)
+        return mean, log_std
+
+    def dist_params(self, obs_n: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Pre-tanh Gaussian (mean, log_std), each (N, A); log_std clamped."""
+        mean, log_std = self.raw_dist_params(obs_n)
         return mean, log_std.clamp(self.log_std_min, self.log_std_max)
 
-    def log_std_saturation(self, obs_n: torch.Tensor) -> float:
-        """Fraction of the log σ outputs (states × action dims) at or beyond a clamp bound.
+    def log_std_saturation(self, raw_log_std: torch.Tensor) -> float:
+        """Fraction of raw log σ outputs (from `raw_dist_params`) at or beyond a clamp bound.
 
         Where the head's raw log σ lies outside [log_std_min, log_std_max] the clamp passes no
         gradient: no policy step (reward, cost or entropy term) can move σ there, so σ is a
         fixed hyperparameter (e^log_std_max when the head sits above the cap). 0 = σ is free.
         """
-        with torch.no_grad():
-            raw = self.head(self.trunk(obs_n))[..., self.act_dim:]
-            out = (raw <= self.log_std_min) | (raw >= self.log_std_max)
+        out = (raw_log_std <= self.log_std_min) | (raw_log_std >= self.log_std_max)
         return float(out.float().mean())
 
     def sample(self, obs_n: torch.Tensor, noise: torch.Tensor | None = None,

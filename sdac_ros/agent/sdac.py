@@ -570,7 +570,8 @@ class SDAC:
 
         # (5) entropy coefficient
         with torch.no_grad():
-            mean, log_std = actor.dist_params(obs_n)
+            mean, raw_log_std = actor.raw_dist_params(obs_n)
+            log_std = raw_log_std.clamp(actor.log_std_min, actor.log_std_max)
             u = mean + noise * torch.exp(log_std)
             entropy = float(-squashed_log_prob(u, mean, log_std).mean())
         if self.log_beta is not None:
@@ -594,7 +595,7 @@ class SDAC:
         stats['line_search/step_fraction'] = float(result.step_fraction)
         stats['entropy'] = entropy
         # σ pinned by the clamp (no gradient reaches it): 1 = σ is e^log_std_max everywhere
-        stats['log_std/saturated'] = actor.log_std_saturation(obs_n)
+        stats['log_std/saturated'] = actor.log_std_saturation(raw_log_std)
         stats['log_std/mean'] = float(log_std.mean())
         stats['beta'] = self.beta
         stats['grad_norm/g'] = float(sur.g.norm())
