@@ -13,8 +13,12 @@ Not a speed benchmark: the two tables a trainer wants next to `sdac-eval`'s sing
    recovery step whenever the fleet's falls push a cost estimate over its limit, so this is
    where learning stalls (docs/sessions/2026-12-15-session11.md).
 
-Usage: python bench/probe_policy.py POLICY [--commands -1,-0.5,0,0.5,1,1.5,2]
-       [--num-robots 4] [--fleet 64] [--steps 500] [--seed 7]
+Options for "what if" probes: --task KEY=VALUE overrides a task setting of the policy's card
+(e.g. attitude_gains=[6,0.6,6,0.6]), --log-std X sets the fleet's exploration σ = e^X.
+
+Usage: python bench/probe_policy.py POLICY [--commands=-1,-0.5,0,0.5,1,1.5,2]
+       [--num-robots 4] [--fleet 64] [--steps 500] [--seed 7] [--task KEY=VALUE ...]
+       [--log-std X]
 """
 from __future__ import annotations
 
@@ -25,6 +29,7 @@ import torch
 
 from sdac_ros.agent import Policy
 from sdac_ros.task import LocomotionEnv, TaskConfig
+from sdac_ros.training.cli import parse_assignments
 
 
 def _roll_pitch_deg(quat: np.ndarray) -> tuple[float, float]:
@@ -35,15 +40,17 @@ def _roll_pitch_deg(quat: np.ndarray) -> tuple[float, float]:
     return float(np.degrees(roll)), float(np.degrees(pitch))
 
 
-def _task(policy: Policy, steps: int, **over) -> TaskConfig:
-    """The policy's own task settings (its card's), with the episode length and overrides."""
+def _task(policy: Policy, steps: int, task_set: dict, **over) -> TaskConfig:
+    """The policy's own task settings (its card's), with --task, the episode length and over."""
     task = dict(policy.info.get('task', {}))
+    task.update(task_set)
     task.update(episode_length=steps, command_focus_fraction=0.0, **over)
     return TaskConfig(**task)
 
 
-def speeds(policy: Policy, commands: list[float], n: int, steps: int, seed: int) -> None:
-    cfg = _task(policy, steps, resample_commands=False)
+def speeds(policy: Policy, commands: list[float], n: int, steps: int, seed: int,
+           task_set: dict) -> None:
+    cfg = _task(policy, steps, task_set, resample_commands=False)
     env = LocomotionEnv(policy.info['robot'], num_envs=n * len(commands), config=cfg, seed=seed)
     try:
         env.reset(seed=seed)
@@ -70,9 +77,9 @@ def speeds(policy: Policy, commands: list[float], n: int, steps: int, seed: int)
         print(f'| {c:+.2f} | {v[s].mean():+.2f} | {int(fell[s].sum())} of {n} |')
 
 
-def falls(policy: Policy, n: int, steps: int, seed: int) -> None:
-    env = LocomotionEnv(policy.info['robot'], num_envs=n, config=_task(policy, steps),
-                        seed=seed)
+def falls(policy: Policy, n: int, steps: int, seed: int, task_set: dict) -> None:
+    env = LocomotionEnv(policy.info['robot'], num_envs=n,
+                        config=_task(policy, steps, task_set), seed=seed)
     gen = torch.Generator().manual_seed(seed)
     events = []
     try:
@@ -88,7 +95,7 @@ def falls(policy: Policy, n: int, steps: int, seed: int) -> None:
             fell |= res.info['fallen']
     finally:
         env.close()
-    print(f'\nfalls under the policy\'s own exploration noise ({n} robots, commands from the '
+    print(f'\nfalls under exploration noise ({n} robots, commands from the '
           f'training ranges): {fell.mean():.1%} fell')
     print('| v_x command bin (m/s) | robots | fell |')
     print('|---|---|---|')
@@ -110,6 +117,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--fleet', type=int, default=64, help='robots of the falls table')
     p.add_argument('--steps', type=int, default=500, help='control steps per episode')
     p.add_argument('--seed', type=int, default=7)
+    p.add_argument('--task', dest='task_set', action='append', default=[], metavar='KEY=VALUE',
+                   help='override a task setting of the policy (YAML value); repeatable')
+    p.add_argument('--log-std', type=float, default=None,
+                   help='exploration log σ of the falls table (default: the policy\'s own)')
     args = p.parse_args(argv)
     if args.num_robots < 1 or args.fleet < 1 or args.steps < 10:
         p.error('--num-robots and --fleet must be >= 1 and --steps >= 10')
@@ -117,10 +128,15 @@ def main(argv: list[str] | None = None) -> int:
         commands = [float(c) for c in args.commands.split(',')]
     except ValueError:
         p.error(f'--commands: expected comma-separated numbers, got {args.commands!r}')
+    task_set = parse_assignments(args.task_set, '--task')
     policy = Policy.from_file(args.policy)
-    print(f'{args.policy}: robot {policy.info["robot"]}')
-    speeds(policy, commands, args.num_robots, args.steps, args.seed)
-    falls(policy, args.fleet, args.steps, args.seed)
+    if args.log_std is not None:            # σ = e^X everywhere: clamp the log σ head to X
+        policy.actor.log_std_min = policy.actor.log_std_max = float(args.log_std)
+    print(f'{args.policy}: robot {policy.info["robot"]}'
+          + (f', task overrides {task_set}' if task_set else '')
+          + (f', exploration σ = e^{args.log_std}' if args.log_std is not None else ''))
+    speeds(policy, commands, args.num_robots, args.steps, args.seed, task_set)
+    falls(policy, args.fleet, args.steps, args.seed, task_set)
     return 0
 
 
