@@ -329,3 +329,36 @@ def test_warm_start_from_a_policy_file_with_critic_warmup(tmp_path, caplog):
     wide.sdac['actor_hidden'] = (32, 32)
     with pytest.raises(ValueError, match='does not match'):
         Trainer(wide)
+
+
+def test_a_second_process_cannot_train_in_a_busy_run_dir(tmp_path):
+    import subprocess
+    import sys
+
+    from sdac_ros.training.trainer import LOCK, RunDirInUse
+
+    run_dir = tmp_path / 'run'
+    run_dir.mkdir()
+    # another process holds the folder's lock, as a running trainer does
+    holder = subprocess.Popen(
+        [sys.executable, '-c',
+         'import fcntl, os, sys, time\n'
+         f'f = open({str(run_dir / LOCK)!r}, "a+"); fcntl.flock(f, fcntl.LOCK_EX)\n'
+         'f.seek(0); f.truncate(); f.write(str(os.getpid())); f.flush()\n'
+         'print("locked", flush=True); time.sleep(60)\n'],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == 'locked'
+        with pytest.raises(RunDirInUse, match=rf'in use by another trainer \(pid {holder.pid}\)'):
+            Trainer(tiny(run_dir, 200))
+        assert not (run_dir / 'progress.csv').exists()      # nothing of the folder touched
+    finally:
+        holder.kill()
+        holder.wait()
+    # the kernel dropped the dead holder's lock: the folder is free again
+    first = Trainer(tiny(run_dir, 200))
+    second = Trainer(tiny(run_dir, 200))      # trainers of one process share the lock
+    second.close()
+    first.close()
+    third = Trainer(tiny(run_dir, 200))
+    third.close()

@@ -13,6 +13,7 @@ import csv
 import json
 import logging
 import math
+import os
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -24,13 +25,69 @@ import torch
 from sdac_ros.agent import checkpoint
 from sdac_ros.training.config import TrainConfig
 
-__all__ = ['Trainer', 'build_sdac_config']
+__all__ = ['RunDirInUse', 'Trainer', 'build_sdac_config']
 
 log = logging.getLogger('sdac_ros.training')
 
 CHECKPOINT = 'checkpoint.safetensors'
 EVAL_SEED = 12345       # the periodic evaluation (the seed `sdac-eval` uses by default)
 CONFIRM_SEED = 12346    # held-out episodes a best-policy candidate must also pass
+
+
+LOCK = '.lock'           # in the run folder: flock-ed by the trainer using the folder
+
+
+class RunDirInUse(ValueError):
+    """Another process trains in this run folder."""
+
+
+#: run folders this process holds the lock of: resolved path → [open lock file, holders]
+_HELD: dict[str, list] = {}
+
+
+def _lock_run_dir(run_dir: Path) -> str | None:
+    """Take the run folder's lock for this process; returns the key `_unlock_run_dir` needs.
+
+    Two trainers on one folder would overwrite each other's checkpoint and logs, so a second
+    *process* gets RunDirInUse (naming the holder's pid). The lock is an flock on
+    run_dir/.lock: the kernel drops it when the holder exits, killed or not, so no stale lock
+    outlives a crash. Trainers of one process share it (a resume test, a notebook that
+    makes a new Trainer before dropping the old one). Without fcntl (not POSIX): no lock.
+    """
+    try:
+        import fcntl
+    except ImportError:
+        return None
+    key = str(run_dir.resolve())
+    if key in _HELD:
+        _HELD[key][1] += 1
+        return key
+    f = open(run_dir / LOCK, 'a+')
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.seek(0)
+        holder = f.read().strip() or '?'
+        f.close()
+        raise RunDirInUse(f'{run_dir} is in use by another trainer (pid {holder}): two '
+                          'trainers on one run folder would overwrite each other\'s checkpoint; '
+                          'stop that one or choose another run_dir') from None
+    f.seek(0)
+    f.truncate()
+    f.write(f'{os.getpid()}\n')
+    f.flush()
+    _HELD[key] = [f, 1]
+    return key
+
+
+def _unlock_run_dir(key: str | None) -> None:
+    held = _HELD.get(key) if key is not None else None
+    if held is None:
+        return
+    held[1] -= 1
+    if held[1] == 0:
+        del _HELD[key]
+        held[0].close()                      # closing the file releases the flock
 
 
 def build_sdac_config(cfg: TrainConfig, num_costs_limits=None):
@@ -135,34 +192,42 @@ class Trainer:
         self._topic_count = 0
         self.cost_names = tuple(self.env.cost_names) if self.env is not None else COST_NAMES
         self.cost_limits = tuple(limits)
-        for stale in self.run_dir.glob('.*.tmp'):      # left by a save that was killed
-            stale.unlink(missing_ok=True)
-        ckpt = self.run_dir / CHECKPOINT
-        if cfg.resume and ckpt.is_file():
-            self.agent = SDAC.load(ckpt, device=cfg.device)
-            _, meta = checkpoint.load_file(ckpt)
-            if 'trainer' not in meta:
-                raise checkpoint.CheckpointError(f'{ckpt}: no trainer state in the checkpoint')
-            self._restore_trainer_state(meta['trainer'])
-            log.info('resumed from %s at %d steps', ckpt, self.steps)
-            self._warn_ignored_settings(self.agent.cfg)
-        elif cfg.init_from:
-            self._init_from(Path(cfg.init_from), obs_dim, act_dim, num_costs, streams)
-        else:
-            self.agent = SDAC(obs_dim, act_dim, num_costs, self.sdac_cfg, num_streams=streams,
-                              device=cfg.device)
-            if cfg.init_policy:
-                self._init_policy(Path(cfg.init_policy))
-        # rows after the checkpoint's step were logged by a run that was then killed
-        self.logger = CsvLog(self.run_dir / 'progress.csv', max_steps=self.steps)
-        self.eval_log = CsvLog(self.run_dir / 'eval.csv', max_steps=self.steps)
         self._tb = None
-        if cfg.tensorboard:
-            try:
-                from torch.utils.tensorboard import SummaryWriter
-                self._tb = SummaryWriter(str(self.run_dir / 'tb'))
-            except Exception as exc:  # tensorboard not installed
-                log.warning('TensorBoard disabled: %s', exc)
+        self._lock = None
+        try:
+            # from here on the folder is ours: RunDirInUse if another process trains in it
+            self._lock = _lock_run_dir(self.run_dir)
+            for stale in self.run_dir.glob('.*.tmp'):      # left by a save that was killed
+                stale.unlink(missing_ok=True)
+            ckpt = self.run_dir / CHECKPOINT
+            if cfg.resume and ckpt.is_file():
+                self.agent = SDAC.load(ckpt, device=cfg.device)
+                _, meta = checkpoint.load_file(ckpt)
+                if 'trainer' not in meta:
+                    raise checkpoint.CheckpointError(
+                        f'{ckpt}: no trainer state in the checkpoint')
+                self._restore_trainer_state(meta['trainer'])
+                log.info('resumed from %s at %d steps', ckpt, self.steps)
+                self._warn_ignored_settings(self.agent.cfg)
+            elif cfg.init_from:
+                self._init_from(Path(cfg.init_from), obs_dim, act_dim, num_costs, streams)
+            else:
+                self.agent = SDAC(obs_dim, act_dim, num_costs, self.sdac_cfg,
+                                  num_streams=streams, device=cfg.device)
+                if cfg.init_policy:
+                    self._init_policy(Path(cfg.init_policy))
+            # rows after the checkpoint's step were logged by a run that was then killed
+            self.logger = CsvLog(self.run_dir / 'progress.csv', max_steps=self.steps)
+            self.eval_log = CsvLog(self.run_dir / 'eval.csv', max_steps=self.steps)
+            if cfg.tensorboard:
+                try:
+                    from torch.utils.tensorboard import SummaryWriter
+                    self._tb = SummaryWriter(str(self.run_dir / 'tb'))
+                except Exception as exc:  # tensorboard not installed
+                    log.warning('TensorBoard disabled: %s', exc)
+        except BaseException:
+            self.close()                       # the fleet's threads and the folder's lock
+            raise
 
     # ------------------------------------------------------------------ state
     def _warn_ignored_settings(self, stored) -> None:
@@ -462,3 +527,5 @@ class Trainer:
             self.env.close()
         if self._tb is not None:
             self._tb.close()
+        _unlock_run_dir(self._lock)
+        self._lock = None
