@@ -15,6 +15,7 @@ import logging
 import math
 import os
 import time
+import weakref
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, Iterator
@@ -193,10 +194,12 @@ class Trainer:
         self.cost_names = tuple(self.env.cost_names) if self.env is not None else COST_NAMES
         self.cost_limits = tuple(limits)
         self._tb = None
-        self._lock = None
+        self._unlock = None
         try:
-            # from here on the folder is ours: RunDirInUse if another process trains in it
-            self._lock = _lock_run_dir(self.run_dir)
+            # from here on the folder is ours: RunDirInUse if another process trains in it;
+            # released by close(), or when this Trainer is garbage-collected or Python exits
+            self._unlock = weakref.finalize(self, _unlock_run_dir,
+                                            _lock_run_dir(self.run_dir))
             for stale in self.run_dir.glob('.*.tmp'):      # left by a save that was killed
                 stale.unlink(missing_ok=True)
             ckpt = self.run_dir / CHECKPOINT
@@ -527,5 +530,5 @@ class Trainer:
             self.env.close()
         if self._tb is not None:
             self._tb.close()
-        _unlock_run_dir(self._lock)
-        self._lock = None
+        if self._unlock is not None:
+            self._unlock()                         # a finalizer runs at most once
