@@ -157,7 +157,6 @@ class Trainer:
 
     def __init__(self, cfg: TrainConfig, collector: str | None = None,
                  num_streams: int | None = None):
-        from sdac_ros.agent import SDAC
         from sdac_ros.task import COST_NAMES, LocomotionEnv, TaskConfig, observation_dim
         from sim_bridge.robot import load_robot
 
@@ -200,37 +199,43 @@ class Trainer:
             # released by close(), or when this Trainer is garbage-collected or Python exits
             self._unlock = weakref.finalize(self, _unlock_run_dir,
                                             _lock_run_dir(self.run_dir))
-            for stale in self.run_dir.glob('.*.tmp'):      # left by a save that was killed
-                stale.unlink(missing_ok=True)
-            ckpt = self.run_dir / CHECKPOINT
-            if cfg.resume and ckpt.is_file():
-                self.agent = SDAC.load(ckpt, device=cfg.device)
-                _, meta = checkpoint.load_file(ckpt)
-                if 'trainer' not in meta:
-                    raise checkpoint.CheckpointError(
-                        f'{ckpt}: no trainer state in the checkpoint')
-                self._restore_trainer_state(meta['trainer'])
-                log.info('resumed from %s at %d steps', ckpt, self.steps)
-                self._warn_ignored_settings(self.agent.cfg)
-            elif cfg.init_from:
-                self._init_from(Path(cfg.init_from), obs_dim, act_dim, num_costs, streams)
-            else:
-                self.agent = SDAC(obs_dim, act_dim, num_costs, self.sdac_cfg,
-                                  num_streams=streams, device=cfg.device)
-                if cfg.init_policy:
-                    self._init_policy(Path(cfg.init_policy))
-            # rows after the checkpoint's step were logged by a run that was then killed
-            self.logger = CsvLog(self.run_dir / 'progress.csv', max_steps=self.steps)
-            self.eval_log = CsvLog(self.run_dir / 'eval.csv', max_steps=self.steps)
-            if cfg.tensorboard:
-                try:
-                    from torch.utils.tensorboard import SummaryWriter
-                    self._tb = SummaryWriter(str(self.run_dir / 'tb'))
-                except Exception as exc:  # tensorboard not installed
-                    log.warning('TensorBoard disabled: %s', exc)
+            self._open_run_dir(obs_dim, act_dim, num_costs, streams)
         except BaseException:
             self.close()                       # the fleet's threads and the folder's lock
             raise
+
+    def _open_run_dir(self, obs_dim: int, act_dim: int, num_costs: int, streams: int) -> None:
+        """The agent (resumed, warm-started or new) and the logs, from the locked run folder."""
+        from sdac_ros.agent import SDAC
+
+        cfg = self.cfg
+        for stale in self.run_dir.glob('.*.tmp'):      # left by a save that was killed
+            stale.unlink(missing_ok=True)
+        ckpt = self.run_dir / CHECKPOINT
+        if cfg.resume and ckpt.is_file():
+            self.agent = SDAC.load(ckpt, device=cfg.device)
+            _, meta = checkpoint.load_file(ckpt)
+            if 'trainer' not in meta:
+                raise checkpoint.CheckpointError(f'{ckpt}: no trainer state in the checkpoint')
+            self._restore_trainer_state(meta['trainer'])
+            log.info('resumed from %s at %d steps', ckpt, self.steps)
+            self._warn_ignored_settings(self.agent.cfg)
+        elif cfg.init_from:
+            self._init_from(Path(cfg.init_from), obs_dim, act_dim, num_costs, streams)
+        else:
+            self.agent = SDAC(obs_dim, act_dim, num_costs, self.sdac_cfg, num_streams=streams,
+                              device=cfg.device)
+            if cfg.init_policy:
+                self._init_policy(Path(cfg.init_policy))
+        # rows after the checkpoint's step were logged by a run that was then killed
+        self.logger = CsvLog(self.run_dir / 'progress.csv', max_steps=self.steps)
+        self.eval_log = CsvLog(self.run_dir / 'eval.csv', max_steps=self.steps)
+        if cfg.tensorboard:
+            try:
+                from torch.utils.tensorboard import SummaryWriter
+                self._tb = SummaryWriter(str(self.run_dir / 'tb'))
+            except Exception as exc:  # tensorboard not installed
+                log.warning('TensorBoard disabled: %s', exc)
 
     # ------------------------------------------------------------------ state
     def _warn_ignored_settings(self, stored) -> None:
