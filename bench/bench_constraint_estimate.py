@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
         p_.requires_grad_(False)
     results = {}
     for name, draw in (('segments', lambda: segment_states(agent)),
-                       ('independent', lambda: agent.sample_policy_states(n_ind))):
+                       ('independent', lambda: agent.sample_policy_states(n_ind)[:3])):
         values, t0 = [], time.perf_counter()
         for _ in range(args.draws):
             obs_n, action, mu_logp = draw()

@@ -60,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         cfg.fisher_subsample = args.fisher_subsample
     for q in agent.critics.parameters():
         q.requires_grad_(False)
-    obs_n, action, mu_logp = agent.sample_policy_states(args.states)
+    obs_n, action, mu_logp, _ = agent.sample_policy_states(args.states)
     noise = torch.randn(args.states, agent.act_dim, generator=agent._gen)
     sur = agent.policy_surrogates(obs_n, action, mu_logp, noise)
     hvp = tr.fisher_vector_product(agent.actor, obs_n, cfg.cg_damping,

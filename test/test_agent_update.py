@@ -251,3 +251,69 @@ def test_v_surrogate_gradient_by_finite_differences():
     assert (jp - jm) / (2 * h) == pytest.approx(float(sur.g @ v), rel=1e-5, abs=1e-8)
     np.testing.assert_allclose((fp - fm) / (2 * h), (sur.B.t() @ v).numpy(), rtol=1e-5,
                                atol=1e-8)
+
+
+def frozen_tail_agent(frozen_from, steps=150, **over):
+    """Every stream's robot 'falls' at step `frozen_from`: from then on its observation
+    repeats and next_obs == obs (the locomotion task's frozen fallen robot), cost 1."""
+    agent = SDAC(OBS, ACT, K, small_config(random_start_steps=0, **over), num_streams=STREAMS)
+    rng = np.random.default_rng(3)
+    frozen_obs = rng.normal(size=(STREAMS, OBS)) + 10.0     # far from every live observation
+    for t in range(steps):
+        tr = transitions(rng)
+        tr['terminated'][:] = False
+        tr['truncated'][:] = False
+        if t >= frozen_from:
+            tr['obs'], tr['next_obs'] = frozen_obs.copy(), frozen_obs.copy()
+            tr['costs'][:] = 1.0
+        a, logp = agent.act(tr['obs'])
+        agent.observe(np.arange(STREAMS), tr['obs'], a, logp, tr['reward'], tr['costs'],
+                      tr['terminated'], tr['truncated'], tr['next_obs'])
+    return agent, frozen_obs
+
+
+def captured_policy_states(agent):
+    """Run one update and return the (normalised) states its policy step used."""
+    seen = []
+    inner = agent._policy_step
+
+    def spy(obs_n, action, mu_logp):
+        seen.append(obs_n.clone())
+        return inner(obs_n, action, mu_logp)
+    agent._policy_step = spy
+    stats = agent.update()
+    return (seen[0] if seen else None), stats
+
+
+def test_live_transitions_marks_repeated_observations():
+    from sdac_ros.agent.sdac import live_transitions
+    obs = torch.tensor([[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]])
+    nxt = torch.tensor([[1.0, 2.0], [3.0, 4.5], [5.0, 6.0 + 1e-6]])
+    assert live_transitions(obs, nxt).tolist() == [False, True, True]
+
+
+@pytest.mark.parametrize('policy_states', [0, 300])
+def test_policy_skip_frozen_keeps_fallen_states_out_of_the_policy_step(policy_states):
+    # the newest 40 steps of every stream are frozen: the latest segments hold them for sure
+    for skip in (False, True):
+        agent, frozen_obs = frozen_tail_agent(110, policy_skip_frozen=skip,
+                                              policy_states=policy_states)
+        used, stats = captured_policy_states(agent)
+        frozen_n = agent.normalizer.normalize(torch.as_tensor(frozen_obs, dtype=used.dtype))
+        frozen_rows = (used.unsqueeze(1) - frozen_n).abs().amax(-1).min(1).values < 1e-6
+        if skip:
+            assert not bool(frozen_rows.any())
+            assert 0.0 < stats['policy_states/frozen'] < 1.0
+            assert used.shape[0] == round((1 - stats['policy_states/frozen'])
+                                          * (policy_states or 400))
+        else:
+            assert bool(frozen_rows.any()) and 'policy_states/frozen' not in stats
+        assert math.isfinite(stats['F/0'])
+
+
+def test_policy_skip_frozen_takes_no_step_when_every_state_is_frozen():
+    agent, _ = frozen_tail_agent(0, policy_skip_frozen=True)
+    before = parameters_to_vector(agent.actor.parameters()).clone()
+    stats = agent.update()
+    assert stats['step/none'] == 1.0 and stats['policy_states/frozen'] == 1.0
+    assert torch.equal(parameters_to_vector(agent.actor.parameters()), before)

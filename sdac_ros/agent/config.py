@@ -98,6 +98,18 @@ class SDACConfig:
     measures the recent policies' states: a whole-replay F stays above d for as long as the
     replay remembers old falls (100 k steps ≈ 100 updates), and recovery steps go on that long
     in one direction, far past where the critics' data reach (session 8)."""
+    policy_skip_frozen: bool = False
+    """Leave frozen transitions out of the policy step (surrogates, gradients, Fisher, line
+    search); False = every batch state (the public code). A frozen transition is one whose
+    next observation equals its observation bit for bit: in the locomotion task a fallen
+    robot is frozen until its episode ends (no early termination) and the step at its fall
+    repeats, while every live observation differs from the next (the gait clock moves).
+    There the policy cannot act, so such states add only a policy-independent offset to F_k
+    (Z_C ≈ 1/(1 − γ) for a fallen robot) and, through the critics' spurious action slopes
+    there, noise to g and b_k: on a Cassie checkpoint 6-7 % frozen states put F_tilt at
+    25-30 against 0.3-1.2 over the live states (d = 2.5), and the cosine between b_tilt with
+    and without them was −0.5 (session 12). The critics still learn on every transition, so
+    the cost of a fall reaches the pre-fall states through the TD(λ) targets."""
     line_search_decay: float = 0.8
     """Backtracking factor of the line search."""
     line_search_max_iters: int = 10

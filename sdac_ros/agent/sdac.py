@@ -34,7 +34,7 @@ from sdac_ros.agent.replay import ReplayBuffer
 from sdac_ros.agent.risk import risk_measure, sigma_alpha
 from sdac_ros.agent.td_lambda import td_lambda_returns, td_lambda_targets
 
-__all__ = ['SDAC', 'PolicySurrogates', 'STEP_KINDS', 'resolve_device']
+__all__ = ['SDAC', 'PolicySurrogates', 'STEP_KINDS', 'live_transitions', 'resolve_device']
 
 #: policy-step kinds reported one-hot in the stats as 'step/<kind>'
 STEP_KINDS = ('trust_region', 'recovery', 'none')
@@ -53,6 +53,13 @@ class PolicySurrogates:
     params0: torch.Tensor    # (P,) ψ_old flattened (parameters_to_vector order)
     evaluate: Callable[[torch.Tensor], tuple[float, np.ndarray, float]]
     """flat params → (J, F (K,), mean KL(π_old‖π)); leaves the actor at those params."""
+
+
+def live_transitions(obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+    """(N,) bool: True where a transition is live, i.e. its next observation differs from
+    its observation in some entry (raw, before normalisation). A frozen transition (a fallen
+    robot, repeated until its episode ends) has s' = s bit for bit."""
+    return (obs != next_obs).any(dim=-1)
 
 
 def resolve_device(device: str | torch.device | None) -> torch.device:
@@ -359,11 +366,15 @@ class SDAC:
         if not policy_step:       # warm-up: no policy step (kind 'none', flagged)
             stats.update({f'step/{kind}': float(kind == 'none') for kind in STEP_KINDS})
             stats['step/warmup'] = 1.0
-        elif cfg.policy_states > 0:
-            # independent replay states: a low-variance F_k (see SDACConfig.policy_states)
-            stats.update(self._policy_step(*self.sample_policy_states(cfg.policy_states)))
         else:
-            stats.update(self._policy_step(obs_n, action, flat(batch.mu_logp)))
+            if cfg.policy_states > 0:
+                # independent replay states: a low-variance F_k (see SDACConfig.policy_states)
+                states = self.sample_policy_states(cfg.policy_states)
+            else:
+                live = (live_transitions(flat(batch.obs), flat(batch.next_obs))
+                        if cfg.policy_skip_frozen else None)
+                states = (obs_n, action, flat(batch.mu_logp), live)
+            stats.update(self._policy_step_on(*states))
         self._sync()
         t_policy = time.perf_counter()
         stats['time/policy'] = t_policy - t_critic
@@ -375,15 +386,35 @@ class SDAC:
         stats['total_steps'] = float(self.total_steps)
         return stats
 
-    def sample_policy_states(self, n: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def sample_policy_states(self, n: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor,
+                                                    torch.Tensor | None]:
         """n independent replay transitions for the policy step, from the newest
         `policy_window` steps when set: (normalised obs (n, obs_dim), action (n, A),
-        log μ (n,)) on the agent's device."""
+        log μ (n,), live mask (n,) or None unless `policy_skip_frozen`) on the agent's
+        device."""
         window = self.cfg.policy_window
         newest = max(1, window // self.num_streams) if window else None
-        draw = self.replay.sample_transitions(n, generator=self._gen, newest=newest)
+        keys = ('obs', 'action', 'mu_logp') + (('next_obs',) if self.cfg.policy_skip_frozen
+                                               else ())
+        draw = self.replay.sample_transitions(n, keys=keys, generator=self._gen, newest=newest)
         draw = {k: v.to(self.device) for k, v in draw.items()}
-        return self.normalizer.normalize(draw['obs']), draw['action'], draw['mu_logp']
+        live = (live_transitions(draw['obs'], draw['next_obs'])
+                if self.cfg.policy_skip_frozen else None)
+        return self.normalizer.normalize(draw['obs']), draw['action'], draw['mu_logp'], live
+
+    def _policy_step_on(self, obs_n: torch.Tensor, action: torch.Tensor, mu_logp: torch.Tensor,
+                        live: torch.Tensor | None) -> dict[str, float]:
+        """The policy step on the states where `live` (None = all); no step when none is."""
+        stats: dict[str, float] = {}
+        if live is not None:
+            stats['policy_states/frozen'] = float(1.0 - live.float().mean())
+            if not bool(live.any()):      # every state frozen: nothing the policy acts on
+                stats.update({f'step/{kind}': float(kind == 'none') for kind in STEP_KINDS})
+                return stats
+            if not bool(live.all()):
+                obs_n, action, mu_logp = obs_n[live], action[live], mu_logp[live]
+        stats.update(self._policy_step(obs_n, action, mu_logp))
+        return stats
 
     def _critic_epochs(self, obs_n: torch.Tensor, action: torch.Tensor,
                        targets: torch.Tensor) -> torch.Tensor | None:
