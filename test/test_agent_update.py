@@ -133,10 +133,10 @@ def test_policy_states_feed_the_policy_step_independent_replay_states():
     seen = {}
     original = agent._policy_step
 
-    def spy(obs_n, action, mu_logp):
+    def spy(obs_n, action, mu_logp, frozen=None):
         seen['shapes'] = (tuple(obs_n.shape), tuple(action.shape), tuple(mu_logp.shape))
         seen['obs'] = obs_n.clone()
-        return original(obs_n, action, mu_logp)
+        return original(obs_n, action, mu_logp, frozen)
 
     agent._policy_step = spy
     agent.update()
@@ -277,9 +277,9 @@ def captured_policy_states(agent):
     seen = []
     inner = agent._policy_step
 
-    def spy(obs_n, action, mu_logp):
+    def spy(obs_n, action, mu_logp, frozen=None):
         seen.append(obs_n.clone())
-        return inner(obs_n, action, mu_logp)
+        return inner(obs_n, action, mu_logp, frozen)
     agent._policy_step = spy
     stats = agent.update()
     return (seen[0] if seen else None), stats
@@ -293,15 +293,15 @@ def test_live_transitions_marks_repeated_observations():
 
 
 @pytest.mark.parametrize('policy_states', [0, 300])
-def test_policy_skip_frozen_keeps_fallen_states_out_of_the_policy_step(policy_states):
+def test_policy_frozen_drop_keeps_fallen_states_out_of_the_policy_step(policy_states):
     # the newest 40 steps of every stream are frozen: the latest segments hold them for sure
-    for skip in (False, True):
-        agent, frozen_obs = frozen_tail_agent(110, policy_skip_frozen=skip,
+    for mode in ('act', 'drop'):
+        agent, frozen_obs = frozen_tail_agent(110, policy_frozen=mode,
                                               policy_states=policy_states)
         used, stats = captured_policy_states(agent)
         frozen_n = agent.normalizer.normalize(torch.as_tensor(frozen_obs, dtype=used.dtype))
         frozen_rows = (used.unsqueeze(1) - frozen_n).abs().amax(-1).min(1).values < 1e-6
-        if skip:
+        if mode == 'drop':
             assert not bool(frozen_rows.any())
             assert 0.0 < stats['policy_states/frozen'] < 1.0
             assert used.shape[0] == round((1 - stats['policy_states/frozen'])
@@ -311,9 +311,66 @@ def test_policy_skip_frozen_keeps_fallen_states_out_of_the_policy_step(policy_st
         assert math.isfinite(stats['F/0'])
 
 
-def test_policy_skip_frozen_takes_no_step_when_every_state_is_frozen():
-    agent, _ = frozen_tail_agent(0, policy_skip_frozen=True)
+@pytest.mark.parametrize('mode', ['drop', 'fixed'])
+def test_policy_frozen_takes_no_step_when_every_state_is_frozen(mode):
+    agent, _ = frozen_tail_agent(0, policy_frozen=mode)
     before = parameters_to_vector(agent.actor.parameters()).clone()
     stats = agent.update()
     assert stats['step/none'] == 1.0 and stats['policy_states/frozen'] == 1.0
     assert torch.equal(parameters_to_vector(agent.actor.parameters()), before)
+
+
+def test_policy_frozen_fixed_keeps_the_values_and_drops_the_gradients():
+    # risk-neutral costs and β = 0: J and F_k are means over states, so the frozen states'
+    # share of the gradient is exactly separable
+    agent = filled_agent(risk_level=1.0, entropy_coef=0.0)
+    for p in agent.critics.parameters():
+        p.requires_grad_(False)
+    rng = torch.Generator().manual_seed(0)
+    n = 64
+    obs_n = torch.randn(n, OBS, generator=rng)
+    action = torch.rand(n, ACT, generator=rng) * 1.8 - 0.9
+    mu_logp = torch.zeros(n)
+    noise = torch.randn(n, ACT, generator=rng)
+    frozen = torch.zeros(n, dtype=torch.bool)
+    frozen[::3] = True
+    live = ~frozen
+    act = agent.policy_surrogates(obs_n, action, mu_logp, noise)
+    fixed = agent.policy_surrogates(obs_n, action, mu_logp, noise, frozen)
+    only_live = agent.policy_surrogates(obs_n[live], action[live], mu_logp[live], noise[live])
+    # values: the frozen states count at π_old's action, as with every state ('act')
+    assert fixed.J0 == pytest.approx(act.J0, rel=1e-6)
+    np.testing.assert_allclose(fixed.F0, act.F0, rtol=1e-6)
+    # gradients: only the live states', weighted by their share of the batch
+    share = float(live.float().mean())
+    torch.testing.assert_close(fixed.g, share * only_live.g, rtol=1e-4, atol=1e-7)
+    torch.testing.assert_close(fixed.B, share * only_live.B, rtol=1e-4, atol=1e-7)
+    assert not torch.allclose(fixed.g, act.g, rtol=1e-3)
+    # the line search's values: frozen states stay put when ψ moves; the KL is the live one
+    step = 0.05 * torch.randn(fixed.params0.shape, generator=rng)
+    j_f, f_f, kl_f = fixed.evaluate(fixed.params0 + step)
+    j_l, f_l, kl_l = only_live.evaluate(only_live.params0 + step)
+    assert kl_f == pytest.approx(kl_l, rel=1e-5)
+    j_a, f_a, _ = act.evaluate(act.params0 + step)
+    assert j_f != pytest.approx(j_a, rel=1e-9)
+    vector_to_parameters(fixed.params0, agent.actor.parameters())
+
+
+def test_policy_frozen_fixed_update_runs_and_logs_the_frozen_share():
+    agent, frozen_obs = frozen_tail_agent(110, policy_frozen='fixed')
+    used, stats = captured_policy_states(agent)
+    frozen_n = agent.normalizer.normalize(torch.as_tensor(frozen_obs, dtype=used.dtype))
+    frozen_rows = (used.unsqueeze(1) - frozen_n).abs().amax(-1).min(1).values < 1e-6
+    assert bool(frozen_rows.any())          # kept in the batch, held fixed inside the step
+    assert 0.0 < stats['policy_states/frozen'] < 1.0 and math.isfinite(stats['kl'])
+
+
+def test_policy_frozen_config():
+    assert small_config().policy_frozen == 'act'
+    with pytest.raises(ValueError, match="policy_frozen must be 'act', 'drop' or 'fixed'"):
+        small_config(policy_frozen='skip')
+    with pytest.raises(ValueError, match="'fixed' needs surrogate 'q'"):
+        small_config(policy_frozen='fixed', surrogate='v')
+    # the option's first name (a bool) still reads, so that session 12's runs resume
+    assert small_config(policy_skip_frozen=True).policy_frozen == 'drop'
+    assert small_config(policy_skip_frozen=False).policy_frozen == 'act'

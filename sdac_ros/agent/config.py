@@ -98,18 +98,22 @@ class SDACConfig:
     measures the recent policies' states: a whole-replay F stays above d for as long as the
     replay remembers old falls (100 k steps ≈ 100 updates), and recovery steps go on that long
     in one direction, far past where the critics' data reach (session 8)."""
-    policy_skip_frozen: bool = False
-    """Leave frozen transitions out of the policy step (surrogates, gradients, Fisher, line
-    search); False = every batch state (the public code). A frozen transition is one whose
-    next observation equals its observation bit for bit: in the locomotion task a fallen
-    robot is frozen until its episode ends (no early termination) and the step at its fall
-    repeats, while every live observation differs from the next (the gait clock moves).
-    There the policy cannot act, so such states add only a policy-independent offset to F_k
-    (Z_C ≈ 1/(1 − γ) for a fallen robot) and, through the critics' spurious action slopes
-    there, noise to g and b_k: on a Cassie checkpoint 6-7 % frozen states put F_tilt at
-    25-30 against 0.3-1.2 over the live states (d = 2.5), and the cosine between b_tilt with
-    and without them was −0.5 (session 12). The critics still learn on every transition, so
-    the cost of a fall reaches the pre-fall states through the TD(λ) targets."""
+    policy_frozen: str = 'act'
+    """How the policy step treats frozen transitions, those whose next observation equals
+    their observation bit for bit. In the locomotion task a fallen robot is frozen to its
+    episode's end (no early termination) and the step at its fall repeats, while every live
+    observation differs from the next (the gait clock moves); the policy cannot act there.
+    - 'act' (the public code): like every other state.
+    - 'drop': left out of the policy step (surrogates, gradients, Fisher, line search).
+      F_k then measures the live states' risk, which the policy can change.
+    - 'fixed': kept in J's and F_k's values at the action π_old takes there, held constant
+      (so F_k still counts the replay's falls, as with 'act'), but no gradient, Fisher or
+      KL term comes from them.
+    Why (session 12): a frozen state's cost atoms sit near 1/(1 − γ), so 6-7 % of them put a
+    Cassie checkpoint's F_tilt at 25-30 against 0.3-1.2 over its live states (d = 2.5), and
+    their spurious action slopes (the true ∂Q/∂a is 0 there), weighted up by the pooled std,
+    turned b_tilt to cosine −0.5 against the live states' own. The critics learn on every
+    transition either way, so a fall's cost reaches the pre-fall states through TD(λ)."""
     line_search_decay: float = 0.8
     """Backtracking factor of the line search."""
     line_search_max_iters: int = 10
@@ -203,6 +207,10 @@ class SDACConfig:
         need(self.entropy in ('fixed', 'adaptive'),
              f"entropy must be 'fixed' or 'adaptive', got {self.entropy!r}")
         need(self.surrogate in ('q', 'v'), f"surrogate must be 'q' or 'v', got {self.surrogate!r}")
+        need(self.policy_frozen in ('act', 'drop', 'fixed'),
+             f"policy_frozen must be 'act', 'drop' or 'fixed', got {self.policy_frozen!r}")
+        need(not (self.surrogate == 'v' and self.policy_frozen == 'fixed'),
+             "policy_frozen 'fixed' needs surrogate 'q'")
         need(not (self.surrogate == 'v' and self.risk == 'cvar'),
              "surrogate 'v' supports risk 'mean_std' only")
         need(self.device in ('auto', 'cpu', 'cuda') or self.device.startswith('cuda:'),
@@ -284,6 +292,11 @@ class SDACConfig:
         hints = typing.get_type_hints(cls)
         names = [f.name for f in dataclasses.fields(cls)]
         unknown = sorted(set(values) - set(names))
+        if 'policy_skip_frozen' in unknown:     # session 12's first name of policy_frozen
+            values = dict(values)
+            skip = _coerce('policy_skip_frozen', values.pop('policy_skip_frozen'), bool)
+            values.setdefault('policy_frozen', 'drop' if skip else 'act')
+            unknown.remove('policy_skip_frozen')
         if unknown:
             raise KeyError(f'SDACConfig: unknown key(s) {unknown}; known: {names}')
         merged = (base if base is not None else cls()).to_dict()

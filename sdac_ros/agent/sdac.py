@@ -372,7 +372,7 @@ class SDAC:
                 states = self.sample_policy_states(cfg.policy_states)
             else:
                 live = (live_transitions(flat(batch.obs), flat(batch.next_obs))
-                        if cfg.policy_skip_frozen else None)
+                        if cfg.policy_frozen != 'act' else None)
                 states = (obs_n, action, flat(batch.mu_logp), live)
             stats.update(self._policy_step_on(*states))
         self._sync()
@@ -390,30 +390,35 @@ class SDAC:
                                                     torch.Tensor | None]:
         """n independent replay transitions for the policy step, from the newest
         `policy_window` steps when set: (normalised obs (n, obs_dim), action (n, A),
-        log μ (n,), live mask (n,) or None unless `policy_skip_frozen`) on the agent's
+        log μ (n,), live mask (n,), or None when `policy_frozen` is 'act') on the agent's
         device."""
         window = self.cfg.policy_window
         newest = max(1, window // self.num_streams) if window else None
-        keys = ('obs', 'action', 'mu_logp') + (('next_obs',) if self.cfg.policy_skip_frozen
-                                               else ())
+        mark = self.cfg.policy_frozen != 'act'
+        keys = ('obs', 'action', 'mu_logp') + (('next_obs',) if mark else ())
         draw = self.replay.sample_transitions(n, keys=keys, generator=self._gen, newest=newest)
         draw = {k: v.to(self.device) for k, v in draw.items()}
-        live = (live_transitions(draw['obs'], draw['next_obs'])
-                if self.cfg.policy_skip_frozen else None)
+        live = live_transitions(draw['obs'], draw['next_obs']) if mark else None
         return self.normalizer.normalize(draw['obs']), draw['action'], draw['mu_logp'], live
 
     def _policy_step_on(self, obs_n: torch.Tensor, action: torch.Tensor, mu_logp: torch.Tensor,
                         live: torch.Tensor | None) -> dict[str, float]:
-        """The policy step on the states where `live` (None = all); no step when none is."""
+        """The policy step with `live` (None = every state live) as `policy_frozen` says:
+        'drop' runs it on the live states only, 'fixed' on all states with the frozen ones
+        held at π_old's action; no step when no state is live."""
         stats: dict[str, float] = {}
+        frozen = None
         if live is not None:
             stats['policy_states/frozen'] = float(1.0 - live.float().mean())
             if not bool(live.any()):      # every state frozen: nothing the policy acts on
                 stats.update({f'step/{kind}': float(kind == 'none') for kind in STEP_KINDS})
                 return stats
             if not bool(live.all()):
-                obs_n, action, mu_logp = obs_n[live], action[live], mu_logp[live]
-        stats.update(self._policy_step(obs_n, action, mu_logp))
+                if self.cfg.policy_frozen == 'drop':
+                    obs_n, action, mu_logp = obs_n[live], action[live], mu_logp[live]
+                else:
+                    frozen = ~live
+        stats.update(self._policy_step(obs_n, action, mu_logp, frozen))
         return stats
 
     def _critic_epochs(self, obs_n: torch.Tensor, action: torch.Tensor,
@@ -470,22 +475,33 @@ class SDAC:
         return norm
 
     def policy_surrogates(self, obs_n: torch.Tensor, action: torch.Tensor,
-                          mu_logp: torch.Tensor, noise: torch.Tensor) -> PolicySurrogates:
+                          mu_logp: torch.Tensor, noise: torch.Tensor,
+                          frozen: torch.Tensor | None = None) -> PolicySurrogates:
         """The linearised policy problem at the current actor (critics must be frozen).
 
         Args:
             obs_n: (N, obs_dim) normalised batch states; action, mu_logp: (N, A), (N,) the
             stored behaviour actions and log μ (used by the 'v' surrogate); noise: (N, A) the
             ε fixed for this update.
+            frozen: optional (N,) bool ('q' surrogate only): states where the policy cannot
+            act. Their critics' atoms enter J and F_k at the action π_old takes there, held
+            constant for every ψ, so they shift the values but add nothing to g, b_k, the
+            entropy term or the KL.
         """
         cfg = self.cfg
         gamma, beta = cfg.gamma, self.beta
         actor, critics = self.actor, self.critics
         params = list(actor.parameters())
         n, s = obs_n.shape[0], self.num_signals
+        if frozen is not None and cfg.surrogate != 'q':
+            raise ValueError("policy_surrogates: frozen states need the 'q' surrogate")
+        live = None if frozen is None else ~frozen
         with torch.no_grad():
             obs_feat = critics.obs_features(obs_n)                # state part of layer 1
             mean0, log_std0 = actor.dist_params(obs_n)            # π_old, pre-tanh
+            if frozen is not None:     # π_old's action at the frozen states, held fixed
+                a_frozen = torch.tanh(mean0 + noise * torch.exp(log_std0))[frozen]
+                mean0_live, log_std0_live = mean0[live], log_std0.expand_as(mean0)[live]
             if cfg.surrogate == 'v':
                 a_old = torch.tanh(mean0 + noise * torch.exp(log_std0))
                 old_atoms = critics(None, a_old, obs_feat)        # Z(s, a ~ π_old): baselines
@@ -495,8 +511,14 @@ class SDAC:
             """(a, entropy estimate H, mean, log_std) at the current parameters."""
             mean, log_std = actor.dist_params(obs_n)
             u = mean + noise * torch.exp(log_std)                 # reparameterised pre-tanh
-            ent = -squashed_log_prob(u, mean, log_std).mean()
-            return torch.tanh(u), ent, mean, log_std
+            if frozen is None:
+                ent = -squashed_log_prob(u, mean, log_std).mean()
+                return torch.tanh(u), ent, mean, log_std
+            log_std = log_std.expand_as(mean)
+            mean_l, log_std_l = mean[live], log_std[live]
+            ent = -squashed_log_prob(u[live], mean_l, log_std_l).mean()
+            a = torch.tanh(u).index_put((frozen,), a_frozen)      # frozen rows: constant
+            return a, ent, mean_l, log_std_l
 
         def v_values() -> tuple[torch.Tensor, ...]:
             """V-form X (S,) at the current parameters, plus (mean, log_std)."""
@@ -556,7 +578,10 @@ class SDAC:
                     x = torch.cat([x[:1] + beta * ent, x[1:]])
                 else:
                     x, mean, log_std = v_values()
-                kl = gaussian_kl(mean0, log_std0, mean, log_std).mean()
+                if frozen is None:
+                    kl = gaussian_kl(mean0, log_std0, mean, log_std).mean()
+                else:
+                    kl = gaussian_kl(mean0_live, log_std0_live, mean, log_std).mean()
             j = (x[0] - gamma * x_old[0]) / (1.0 - gamma)
             f = (x[1:] - gamma * x_old[1:]) / (1.0 - gamma)
             return float(j), f.double().cpu().numpy(), float(kl)
@@ -566,22 +591,25 @@ class SDAC:
                                 evaluate=evaluate)
 
     def _policy_step(self, obs_n: torch.Tensor, action: torch.Tensor,
-                     mu_logp: torch.Tensor) -> dict[str, float]:
-        """Trust-region step on the surrogates + line search; then the entropy coefficient."""
+                     mu_logp: torch.Tensor, frozen: torch.Tensor | None = None
+                     ) -> dict[str, float]:
+        """Trust-region step on the surrogates + line search; then the entropy coefficient.
+        frozen: (N,) bool, states held at π_old's action (see `policy_surrogates`)."""
         cfg = self.cfg
         actor, critics = self.actor, self.critics
         params = list(actor.parameters())
         noise = torch.randn(obs_n.shape[0], self.act_dim,
                             generator=self._gen).to(self.device)   # ε fixed for the update
         d = np.asarray(cfg.d, dtype=np.float64)
+        obs_live = obs_n if frozen is None else obs_n[~frozen]   # the Fisher's and H's states
         for p in critics.parameters():
             p.requires_grad_(False)
         times = [time.perf_counter()]
         try:
-            sur = self.policy_surrogates(obs_n, action, mu_logp, noise)
+            sur = self.policy_surrogates(obs_n, action, mu_logp, noise, frozen)
             self._sync()
             times.append(time.perf_counter())
-            hvp = tr.fisher_vector_product(actor, obs_n, cfg.cg_damping,
+            hvp = tr.fisher_vector_product(actor, obs_live, cfg.cg_damping,
                                            subsample=cfg.fisher_subsample, generator=self._gen)
             step = tr.policy_direction(sur.g, sur.B, sur.F0, d, hvp, cfg.trust_region_eps,
                                        cfg.zeta, cfg.cg_iters)
@@ -601,9 +629,10 @@ class SDAC:
 
         # (5) entropy coefficient
         with torch.no_grad():
-            mean, raw_log_std = actor.raw_dist_params(obs_n)
+            ent_noise = noise if frozen is None else noise[~frozen]
+            mean, raw_log_std = actor.raw_dist_params(obs_live)
             log_std = raw_log_std.clamp(actor.log_std_min, actor.log_std_max)
-            u = mean + noise * torch.exp(log_std)
+            u = mean + ent_noise * torch.exp(log_std)
             entropy = float(-squashed_log_prob(u, mean, log_std).mean())
         if self.log_beta is not None:
             # SAC: minimise log β · (H − H_target)  → β grows when H < H_target
