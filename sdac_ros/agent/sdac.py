@@ -38,6 +38,8 @@ __all__ = ['SDAC', 'PolicySurrogates', 'STEP_KINDS', 'live_transitions', 'resolv
 
 #: policy-step kinds reported one-hot in the stats as 'step/<kind>'
 STEP_KINDS = ('trust_region', 'recovery', 'none')
+#: the one-hot stats of an update that takes no policy step
+NO_STEP = {f'step/{kind}': float(kind == 'none') for kind in STEP_KINDS}
 _VAR_FLOOR = 1e-12
 _ATANH_LIMIT = 1.0 - 1e-6
 
@@ -364,7 +366,7 @@ class SDAC:
 
         # (4) policy step; (5) entropy coefficient --------------------------------------------
         if not policy_step:       # warm-up: no policy step (kind 'none', flagged)
-            stats.update({f'step/{kind}': float(kind == 'none') for kind in STEP_KINDS})
+            stats.update(NO_STEP)
             stats['step/warmup'] = 1.0
         else:
             if cfg.policy_states > 0:
@@ -411,7 +413,7 @@ class SDAC:
         if live is not None:
             stats['policy_states/frozen'] = float(1.0 - live.float().mean())
             if not bool(live.any()):      # every state frozen: nothing the policy acts on
-                stats.update({f'step/{kind}': float(kind == 'none') for kind in STEP_KINDS})
+                stats.update(NO_STEP)
                 return stats
             if not bool(live.all()):
                 if self.cfg.policy_frozen == 'drop':
