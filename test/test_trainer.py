@@ -13,8 +13,9 @@ TINY_SDAC = {'random_start_steps': 200, 'update_every': 100, 'batch_size': 200,
 
 
 def tiny(run_dir, total_steps, **kw):
+    kw.setdefault('eval_every', 0)
     return TrainConfig(robot='mini_cheetah', num_envs=4, num_threads=1, total_steps=total_steps,
-                       run_dir=str(run_dir), seed=3, eval_every=0, sdac=dict(TINY_SDAC),
+                       run_dir=str(run_dir), seed=3, sdac=dict(TINY_SDAC),
                        task={'episode_length': 50}, **kw)
 
 
@@ -198,6 +199,48 @@ def test_candidates_keep_the_k_best_safe_evaluations(tmp_path, monkeypatch):
     assert [f.name for f in files] == ['policy_000003000.safetensors',
                                        'policy_000005000.safetensors']
     assert [Policy.from_file(f).info['eval_rms_vx'] for f in files] == [0.4, 0.35]
+
+
+def test_best_checkpoint_branches_from_the_best_evaluation(tmp_path, monkeypatch):
+    """Each new best policy also writes the full checkpoint of that round; a run branched
+    from it (same settings) ends where the uninterrupted run ends."""
+    import json
+
+    from sdac_ros.agent import checkpoint
+    from sdac_ros.training import evaluate as ev
+    from sdac_ros.training.trainer import BEST_CHECKPOINT
+
+    plan = iter([0.5, 9.0, 0.4, 0.6])   # RMS per round; 9.0 falls: best at rounds 1 and 3
+
+    def evaluate(act, robot, episodes, seed, task_overrides, num_threads):
+        if seed == 12345:
+            evaluate.rms = next(plan)
+        fall = 0.5 if evaluate.rms > 1.0 else 0.0
+        return ev.EvalResult(episodes=2, steps=50, mean_return=-1.0, rms_vx=evaluate.rms,
+                             rms_wz=0.1, cost_rates=[0.0, 0.0, 0.1],
+                             cost_limits=[0.025, 0.025, 0.4],
+                             cost_names=['tilt', 'com_height', 'contact_timing'],
+                             fall_rate=fall)
+
+    monkeypatch.setattr(ev, 'evaluate', evaluate)
+    total = 4 * 4 * 50                                 # 4 episode rounds of 4 robots × 50 steps
+    straight = Trainer(tiny(tmp_path / 'a', total, resume=False, eval_every=200))
+    run(straight)
+    best = tmp_path / 'a' / BEST_CHECKPOINT
+    _, meta = checkpoint.load_file(best)
+    assert json.loads(meta['trainer'])['steps'] == 600    # round 3, not the later round 4
+
+    branch = Trainer(tiny(tmp_path / 'b', total, resume=False, init_from=str(best)))
+    assert branch.steps == 600
+    run(branch)
+    torch.testing.assert_close(actor_params(branch), actor_params(straight), rtol=0, atol=1e-6)
+
+    off = Trainer(tiny(tmp_path / 'c', 200, resume=False, eval_every=200,
+                       keep_best_checkpoint=False))
+    plan = iter([0.5])
+    run(off)
+    assert (tmp_path / 'c' / 'best_policy.safetensors').is_file()
+    assert not (tmp_path / 'c' / BEST_CHECKPOINT).exists()
 
 
 def test_without_random_start_the_first_update_waits_for_a_full_segment(tmp_path):

@@ -58,6 +58,8 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
     'eval_episodes': ('local: episodes per evaluation', (1, 100000)),
     'keep_candidates': ('local: keep the policies of this many best safe evaluations in '
                         'run_dir/candidates (0 = none)', (0, 1000)),
+    'keep_best_checkpoint': ('local: write run_dir/best_checkpoint.safetensors (the full '
+                             'checkpoint) whenever best_policy is replaced', None),
     'checkpoint_every': ('local: episode rounds between checkpoints; topic: updates between '
                          'checkpoints', (1, 1000000)),
     'resume': ('continue from run_dir/checkpoint.safetensors when it exists', None),

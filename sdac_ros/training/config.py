@@ -46,6 +46,11 @@ class TrainConfig:
     .safetensors (0: none). best_policy.safetensors needs a held-out confirmation too; the
     candidates let you check more seeds later (`sdac-eval --policy`, `sdac-ship
     --policy-file`) instead of losing a good checkpoint to the next update."""
+    keep_best_checkpoint: bool = True
+    """Whenever best_policy.safetensors is replaced, also write the full checkpoint (agent,
+    replay, trainer state; ~110 MB with the default replay) at that evaluation as
+    run_dir/best_checkpoint.safetensors, atomically, so a run can be branched from its best
+    point (`--init-from run_dir/best_checkpoint.safetensors`) after it has moved on."""
     checkpoint_every: int = 1
     """Write the checkpoint every this many episode rounds (checkpoints are taken at
     episode boundaries, where the fleet's state is fully given by the seed)."""

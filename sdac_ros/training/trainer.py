@@ -31,6 +31,7 @@ __all__ = ['RunDirInUse', 'Trainer', 'build_sdac_config']
 log = logging.getLogger('sdac_ros.training')
 
 CHECKPOINT = 'checkpoint.safetensors'
+BEST_CHECKPOINT = 'best_checkpoint.safetensors'   # the full checkpoint at the best policy
 EVAL_SEED = 12345       # the periodic evaluation (the seed `sdac-eval` uses by default)
 CONFIRM_SEED = 12346    # held-out episodes a best-policy candidate must also pass
 
@@ -193,6 +194,7 @@ class Trainer:
         self.cost_names = tuple(self.env.cost_names) if self.env is not None else COST_NAMES
         self.cost_limits = tuple(limits)
         self._tb = None
+        self._best_checkpoint_due = False   # set by run_evaluation, written at the round end
         self._unlock = None
         try:
             # from here on the folder is ours: RunDirInUse if another process trains in it;
@@ -322,9 +324,9 @@ class Trainer:
         self._actor_streams = {int(k): int(v) for k, v in s.get('actor_streams', {}).items()}
         self.lineage = list(s.get('lineage', []))
 
-    def save_checkpoint(self) -> Path:
+    def save_checkpoint(self, name: str = CHECKPOINT) -> Path:
         """Atomic: the previous checkpoint stays loadable until the new one is complete."""
-        path = self.run_dir / CHECKPOINT
+        path = self.run_dir / name
         tensors, meta = self.agent.state(include_replay=True)
         meta['trainer'] = self._trainer_state()
         checkpoint.save_file(path, tensors, meta)
@@ -406,6 +408,10 @@ class Trainer:
                         self._tb.add_scalar(k, v, self.steps)
             if self.rounds % self.cfg.checkpoint_every == 0:
                 self.save_checkpoint()
+            if self._best_checkpoint_due:
+                # after the row is logged: resuming from it continues right after this round
+                self.save_checkpoint(BEST_CHECKPOINT)
+                self._best_checkpoint_due = False
             row['cost_limits'] = list(env.cost_limits)
             row['cost_names'] = list(env.cost_names)
             row['time_left'] = self.time_left()
@@ -447,6 +453,7 @@ class Trainer:
             if check.safe and score < self.best_rms_vx():
                 self._save_policy(self.run_dir / 'best_policy.safetensors')
                 d.update(saved_best=True, best_score=score)
+                self._best_checkpoint_due = self.cfg.keep_best_checkpoint
         if res.safe:
             d['kept_candidate'] = self._keep_candidate(res.rms_vx)
         d['eval_seconds'] = time.perf_counter() - t0
