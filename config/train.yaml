@@ -26,6 +26,7 @@ device: auto               # auto | cpu | cuda
 eval_every: 100000         # env steps between evaluations (20 episodes × 500 steps)
 eval_episodes: 20
 keep_candidates: 5         # policies of the 5 best safe evaluations -> run_dir/candidates/
+keep_best_checkpoint: true # full checkpoint at each new best policy -> run_dir/best_checkpoint.safetensors
 checkpoint_every: 1        # episode rounds between checkpoints
 resume: true               # continue from run_dir/checkpoint.safetensors if present
 collector: local           # local (in-process fleet) | topic (/sdac/transitions)
