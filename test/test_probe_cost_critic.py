@@ -1,0 +1,50 @@
+"""bench/probe_cost_critic.py: the realized cost-to-go it checks the critics against, and a
+run of the probe on a tiny training checkpoint."""
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope='module')
+def probe():
+    spec = importlib.util.spec_from_file_location('probe_cost_critic',
+                                                  ROOT / 'bench' / 'probe_cost_critic.py')
+    module = importlib.util.module_from_spec(spec)
+    sys.modules['probe_cost_critic'] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_cost_to_go_discounts_and_adds_the_frozen_tail(probe):
+    # two robots, three steps, one cost; robot 1 has fallen by the end (its cost repeats)
+    cost = np.array([[[1.0], [0.0]], [[0.0], [1.0]], [[0.0], [1.0]]])        # (T, N, K)
+    g = probe.cost_to_go(cost, np.array([False, True]), gamma=0.5)
+    np.testing.assert_allclose(g[:, 0, 0], [1.0, 0.0, 0.0])
+    tail = 1.0 / (1.0 - 0.5)                      # c(T−1)/(1 − γ) beyond the episode
+    np.testing.assert_allclose(g[:, 1, 0], [0.5 * (1 + 0.5 * (1 + 0.5 * tail)),
+                                            1 + 0.5 * (1 + 0.5 * tail), 1 + 0.5 * tail])
+
+
+def test_probe_runs_on_a_training_checkpoint(probe, tmp_path, capsys):
+    from sdac_ros.training import Trainer, TrainConfig
+    sdac = {'random_start_steps': 200, 'update_every': 100, 'batch_size': 200,
+            'latest_steps': 100, 'segment_length': 25, 'actor_hidden': (16, 16),
+            'critic_hidden': (16, 16), 'critic_epochs': 2, 'torch_threads': 1}
+    trainer = Trainer(TrainConfig(robot='mini_cheetah', num_envs=4, num_threads=1,
+                                  total_steps=400, run_dir=str(tmp_path / 'r'), seed=3,
+                                  eval_every=0, sdac=sdac, task={'episode_length': 50},
+                                  resume=False))
+    list(trainer.iterate())
+    trainer.close()
+    probe.main([str(tmp_path / 'r'), '--num-robots', '4', '--steps', '40', '--horizon', '20'])
+    out = capsys.readouterr().out
+    assert 'mini_cheetah, 400 steps' in out
+    for name in ('tilt', 'com_height', 'contact_timing'):
+        assert f'| {name} |' in out
+    with pytest.raises(SystemExit):
+        probe.main([str(tmp_path / 'r'), '--steps', '40', '--horizon', '40'])
