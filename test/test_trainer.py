@@ -103,6 +103,24 @@ def test_warm_start_branches_a_run_with_new_settings(tmp_path):
         Trainer(tiny(tmp_path / 'none', 400, init_from=str(tmp_path / 'missing')))
 
 
+def test_critic_warmup_of_a_branch_counts_from_the_branch_point(tmp_path):
+    """critic_warmup_updates with init_from: the branch's own first N updates leave the actor
+    alone (the source's update count does not use them up), also across a resume."""
+    run(Trainer(tiny(tmp_path / 'src', 2 * 4 * 50, resume=False)))
+    cfg = tiny(tmp_path / 'br', 3 * 4 * 50, init_from=str(tmp_path / 'src'),
+               critic_warmup_updates=2)
+    branch = Trainer(cfg)
+    start, before = branch.updates, actor_params(branch).clone()
+    assert start > 2                                      # the source already did more than N
+    run(branch)
+    assert branch.updates - start == 2                    # one more round: 2 updates, both warm-up
+    torch.testing.assert_close(actor_params(branch), before, rtol=0, atol=0)
+    resumed = Trainer(tiny(tmp_path / 'br', 4 * 4 * 50, critic_warmup_updates=2))
+    assert resumed.start_updates == start
+    run(resumed)                                          # warm-up over: policy steps
+    assert not torch.equal(actor_params(resumed), before)
+
+
 def test_warm_start_takes_this_runs_entropy_setting(tmp_path):
     """A branch may change β or switch to adaptive β: the source's β is not restored."""
     run(Trainer(tiny(tmp_path / 'src', 2 * 4 * 50, resume=False)))       # fixed β = 0.001

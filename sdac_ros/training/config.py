@@ -69,8 +69,10 @@ class TrainConfig:
     file does not hold). Pair with `critic_warmup_updates` so the fresh critics learn the
     policy's values before they steer it. The architecture must match. None: off."""
     critic_warmup_updates: int = 0
-    """The run's first this many updates train the critics only (no policy step); for
-    `init_policy`, whose critics start untrained. 0: every update steps the policy."""
+    """This run_dir's first this many updates train the critics only (no policy step): for
+    `init_policy`, whose critics start untrained, or for an `init_from` branch whose critics
+    should first catch up with changed settings (counted from the source's update count).
+    0: every update steps the policy."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False

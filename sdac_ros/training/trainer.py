@@ -189,6 +189,7 @@ class Trainer:
         self.history: list[dict] = []   # evaluation results
         self._actor_streams: dict[int, int] = {}
         self.lineage: list[dict] = []   # warm starts this run descends from (init_from)
+        self.start_updates = 0          # the update count this run_dir started at (init_from)
         self._topic_sums = np.zeros(1 + num_costs)   # reward and costs since the last update
         self._topic_count = 0
         self.cost_names = tuple(self.env.cost_names) if self.env is not None else COST_NAMES
@@ -276,6 +277,7 @@ class Trainer:
         for name in ('progress.csv', 'eval.csv'):   # one continuous learning curve
             if (src.parent / name).is_file() and not (self.run_dir / name).is_file():
                 shutil.copyfile(src.parent / name, self.run_dir / name)
+        self.start_updates = self.updates          # critic_warmup_updates counts from here
         log.info('warm start from %s at %d steps with this run\'s settings', src, self.steps)
 
     def _init_policy(self, src: Path) -> None:
@@ -313,7 +315,7 @@ class Trainer:
                            'steps_since_update': self.steps_since_update,
                            'elapsed': self.elapsed, 'history': self.history,
                            'actor_streams': {str(k): v for k, v in self._actor_streams.items()},
-                           'lineage': self.lineage,
+                           'lineage': self.lineage, 'start_updates': self.start_updates,
                            'train_config': self.cfg.to_dict()})
 
     def _restore_trainer_state(self, text: str) -> None:
@@ -323,6 +325,12 @@ class Trainer:
         self.elapsed, self.history = float(s['elapsed']), list(s['history'])
         self._actor_streams = {int(k): int(v) for k, v in s.get('actor_streams', {}).items()}
         self.lineage = list(s.get('lineage', []))
+        self.start_updates = int(s.get('start_updates', 0))
+
+    def _policy_step_due(self) -> bool:
+        """False during the critic warm-up: this run_dir's first `critic_warmup_updates`
+        updates (a warm start from another run's checkpoint counts from its update count)."""
+        return self.updates - self.start_updates >= self.cfg.critic_warmup_updates
 
     def save_checkpoint(self, name: str = CHECKPOINT) -> Path:
         """Atomic: the previous checkpoint stays loadable until the new one is complete."""
@@ -383,7 +391,7 @@ class Trainer:
                 if self._update_due(self.sdac_cfg.random_start_steps):
                     self.steps_since_update = 0
                     stats = self.agent.update(
-                        policy_step=self.updates >= self.cfg.critic_warmup_updates)
+                        policy_step=self._policy_step_due())
                     self.updates += 1
                     pending.append(stats)
             self.rounds += 1
@@ -521,7 +529,7 @@ class Trainer:
             return None
         t0 = time.perf_counter()
         self.steps_since_update = 0
-        stats = self.agent.update(policy_step=self.updates >= self.cfg.critic_warmup_updates)
+        stats = self.agent.update(policy_step=self._policy_step_due())
         self.updates += 1
         self.elapsed += time.perf_counter() - t0
         stats = {**stats, 'steps': self.steps, 'updates': self.updates,
