@@ -71,7 +71,7 @@ class TrainConfig:
     critic_warmup_updates: int = 0
     """This run_dir's first this many updates train the critics only (no policy step): for
     `init_policy`, whose critics start untrained, or for an `init_from` branch whose critics
-    should first catch up with changed settings (counted from the source's update count).
+    should first catch up with changed settings (counted from the update count it starts at).
     0: every update steps the policy."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
