@@ -8,19 +8,21 @@
 #   task, session 9): the trot is an inverted pendulum over the support diagonal and rolls
 #   over under exploration noise (90 % of episodes at sigma = 0.02 without it); with these
 #   gains the open-loop trot survives sigma = 0.05 (6 % falls), so the policy can explore at
-#   sigma = e^-3.5 (capped at e^-3) instead of the e^-5 the old recipe needed, and its mean
-#   moves ~4x further per update (the KL trust region bounds it by about sigma*sqrt(2 eps));
+#   sigma = e^-3.5 (capped at e^-3) instead of e^-5;
 # - left/right mirroring (task.mirror, as in the public code): one network for both halves
 #   of the trot;
 # - trust region eps = 0.002 (train.yaml's), alpha = 0.5, no uniform random start, zero
-#   policy head (the first episodes run the reference exactly).
-# The shipped interim policy (policies/laikago_kp200.md) came from this recipe, seed 0, to
-# 568 k steps (run lk_att), then branches with sigma capped lower (fewer falls of the
-# training fleet once it walks): sdac-train --config config/train_laikago.yaml --run-dir
-# runs/lk_att_s4 --init-from runs/lk_att --sdac init_log_std=-4.0 --sdac log_std_max=-4.0
-# to 840 k, then the same from runs/lk_att_s4 with -4.5 (run lk_att_s45) to 1,152 k.
-# Seed 1 of this recipe fell in 25-30 % of its training episodes from 50 k steps and stood
-# (RMS 1.12 at 0.3 M), so the recipe is not yet robust to the seed.
+#   policy head (the first episodes run the reference exactly);
+# - the policy step over the live states only (policy_frozen: drop, session 12): a fallen
+#   robot's frozen states hold cost atoms near 1/(1 - gamma) that no step can change;
+# - better-fitted cost critics (session 13): critic_epochs 20 and latest_steps 3000 (of
+#   the 4000-step batch). With the fast preset's 5 epochs the tilt critic's mean at the live
+#   states was 2.5-4.4x below the realized cost-to-go (bench/probe_cost_critic.py): the rare,
+#   large fall costs are underfit, and F_k over the live states saw a third of the hazard.
+# The shipped interim policy (policies/laikago_kp200.md) is this recipe, seed 0, from
+# scratch (run lk_e20, session 13). The previous recipe (5 critic epochs, latest 1000,
+# policy_frozen act) needed three sigma-lowering branches to reach 0.450 at 1.15 M steps;
+# its seed 1 fell from 50 k steps and stood. Seed robustness of this recipe is not tested yet.
 base: train.yaml
 robot: laikago_kp200
 run_dir: runs/laikago
@@ -32,6 +34,9 @@ sdac:
   risk_level: 0.5
   actor_head_gain: 0.0
   random_start_steps: 0
+  policy_frozen: drop
+  critic_epochs: 20
+  latest_steps: 3000
 task:
   use_trajectory_generator: true
   foot_lift_height: 0.05
