@@ -31,14 +31,10 @@ def test_cost_to_go_discounts_and_adds_the_frozen_tail(probe):
 
 
 def test_probe_runs_on_a_training_checkpoint(probe, tmp_path, capsys):
-    from sdac_ros.training import Trainer, TrainConfig
-    sdac = {'random_start_steps': 200, 'update_every': 100, 'batch_size': 200,
-            'latest_steps': 100, 'segment_length': 25, 'actor_hidden': (16, 16),
-            'critic_hidden': (16, 16), 'critic_epochs': 2, 'torch_threads': 1}
-    trainer = Trainer(TrainConfig(robot='mini_cheetah', num_envs=4, num_threads=1,
-                                  total_steps=400, run_dir=str(tmp_path / 'r'), seed=3,
-                                  eval_every=0, sdac=sdac, task={'episode_length': 50},
-                                  resume=False))
+    from test_trainer import tiny
+
+    from sdac_ros.training import Trainer
+    trainer = Trainer(tiny(tmp_path / 'r', 400, resume=False))
     list(trainer.iterate())
     trainer.close()
     probe.main([str(tmp_path / 'r'), '--num-robots', '4', '--steps', '40', '--horizon', '20'])
