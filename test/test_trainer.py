@@ -315,7 +315,7 @@ def test_shipped_training_recipes_are_valid(name):
     if name != 'train.yaml':
         base = TrainConfig.from_yaml(config_dir() / 'train.yaml')
         assert cfg.num_envs == base.num_envs
-        assert cfg.sdac['critic_epochs'] == base.sdac['critic_epochs']   # inherited
+        assert cfg.sdac['update_every'] == base.sdac['update_every']     # inherited
 
 
 def test_carried_run_goes_on_from_a_small_checkpoint(tmp_path, capsys):
