@@ -30,6 +30,7 @@ import torch
 
 from sdac_ros.agent import SDAC, checkpoint
 from sdac_ros.task import LocomotionEnv, TaskConfig
+from sdac_ros.training.trainer import CHECKPOINT
 
 BINS = (-np.inf, 0.5, 2.0, 10.0, np.inf)   # of the critic's mean Q_C1, discounted units
 
@@ -73,7 +74,7 @@ def main(argv: list[str] | None = None) -> None:
     args = p.parse_args(argv)
     if not 0 < args.horizon < args.steps:
         p.error('--horizon must be in (0, --steps)')
-    path = args.checkpoint / 'checkpoint.safetensors' if args.checkpoint.is_dir() else args.checkpoint
+    path = args.checkpoint / CHECKPOINT if args.checkpoint.is_dir() else args.checkpoint
     agent = SDAC.load(path)
     _, meta = checkpoint.load_file(path)
     train = json.loads(meta['trainer'])['train_config']
