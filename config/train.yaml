@@ -29,5 +29,6 @@ keep_candidates: 5         # policies of the 5 best safe evaluations -> run_dir/
 keep_best_checkpoint: true # full checkpoint at each new best policy -> run_dir/best_checkpoint.safetensors
 checkpoint_every: 1        # episode rounds between checkpoints
 resume: true               # continue from run_dir/checkpoint.safetensors if present
+log_std_max_schedule: {}   # {env step: L}: the actor's log-std cap is L from that step on
 collector: local           # local (in-process fleet) | topic (/sdac/transitions)
 tensorboard: false

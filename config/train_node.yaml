@@ -25,6 +25,7 @@
     init_from: ''                # warm start from another run's checkpoint ('' = scratch)
     init_policy: ''              # warm start the actor from a policy file ('' = off)
     critic_warmup_updates: 0     # the first N updates train the critics only
+    log_std_max_schedule: '{}'   # actor log-std cap from an env step on, '{400000: -4.0}'
     collector: local             # local (in-process fleet) | topic (/sdac/transitions)
     tensorboard: false           # also TensorBoard scalars in run_dir/tb
     # --- the node ---

@@ -56,7 +56,7 @@ def test_parameters_cover_train_config_and_yaml_files():
     base = TrainConfig()
     for f in dataclasses.fields(TrainConfig):
         assert f.name in defaults, f'TrainConfig.{f.name} has no train_node parameter'
-        if f.name in ('sdac', 'task'):
+        if f.name in ('sdac', 'task', 'log_std_max_schedule'):
             assert yaml.safe_load(defaults[f.name]) == getattr(base, f.name)
         elif f.name not in ('run_dir', 'init_from', 'init_policy'):
             assert defaults[f.name] == getattr(base, f.name), f.name
@@ -89,6 +89,13 @@ def test_train_config_from_params():
     assert train_config_from_params({'run_dir': '/tmp/x'}).run_dir == '/tmp/x'
     assert train_config_from_params({'init_from': ''}).init_from is None
     assert train_config_from_params({'init_from': 'runs/a'}).init_from == 'runs/a'
+    # the σ-cap schedule: a mapping string whose keys are env steps
+    for text in ('{400000: -4.0, 480000: -4.5}', '400000=-4.0,480000=-4.5',
+                 '{"480000": -4.5, "400000": -4}'):
+        assert train_config_from_params({'log_std_max_schedule': text}) \
+            .log_std_max_schedule == {400000: -4.0, 480000: -4.5}
+    with pytest.raises(ValueError, match='log_std_max_schedule'):
+        train_config_from_params({'log_std_max_schedule': '{ten: -4.0}'})
     assert parse_mapping('sdac', '') == {} and parse_mapping('sdac', '{}') == {}
     with pytest.raises(ValueError, match='parameter sdac must be a mapping'):
         parse_mapping('sdac', '[1, 2]')

@@ -423,3 +423,46 @@ def test_a_second_process_cannot_train_in_a_busy_run_dir(tmp_path):
     first.close()
     third = Trainer(tiny(run_dir, 200))
     third.close()
+
+
+def test_log_std_max_schedule_is_the_branch_recipe_in_one_run(tmp_path):
+    """log_std_max_schedule {N: L}: from env step N on the actor's log σ is capped at L, in
+    acting and in the exported policy; a run with it ends where a run stopped at N and
+    branched (init_from) with sdac.log_std_max = L ends, and a resumed run follows it."""
+    round_steps = 4 * 50
+    sched = {2 * round_steps: -5.0}                  # fast preset: log σ starts at -3
+    one = Trainer(tiny(tmp_path / 'one', 4 * round_steps, resume=False,
+                       log_std_max_schedule=sched))
+    assert one.agent.actor.log_std_max == 2.0        # before N: sdac.log_std_max
+    rows = run(one)
+    assert one.agent.actor.log_std_max == -5.0
+    assert rows[0]['log_std/mean'] > -3.5 and rows[-1]['log_std/mean'] == pytest.approx(-5.0)
+    from sdac_ros.agent import Policy
+    exported = Policy.from_bytes(one.policy_bytes()).tensors()['policy.log_std_bounds']
+    assert float(exported[1]) == -5.0
+    # the same by hand: stop at N, branch with the lower cap
+    run(Trainer(tiny(tmp_path / 'src', 2 * round_steps, resume=False)))
+    cfg = tiny(tmp_path / 'br', 4 * round_steps, init_from=str(tmp_path / 'src'))
+    cfg.sdac.update(log_std_max=-5.0, init_log_std=-5.0)
+    branch = Trainer(cfg)
+    run(branch)
+    torch.testing.assert_close(actor_params(one), actor_params(branch), rtol=1e-5, atol=1e-6)
+    # a resumed run applies the cap of its step count before it acts
+    again = Trainer(tiny(tmp_path / 'one', 5 * round_steps, log_std_max_schedule=sched))
+    assert again.steps == 4 * round_steps and again.agent.actor.log_std_max == -5.0
+    again.close()
+    from sdac_ros.training.ship import ship                    # the card names the schedule
+    ship(tmp_path / 'one', tmp_path / 'card', episodes=1, heldout_seeds=())
+    assert 'log σ ≤ -5 from 400 steps' in (tmp_path / 'card' / 'mini_cheetah.md').read_text()
+
+
+def test_bad_log_std_max_schedule_is_named(tmp_path):
+    # YAML / JSON keys may be strings of integers (train_node's mapping parameter)
+    assert TrainConfig(log_std_max_schedule={'400': -4, 200: -3.5}).log_std_max_schedule \
+        == {200: -3.5, 400: -4.0}
+    for bad in ([[400, -4.0]], {-1: -4.0}, {'x': -4.0}, {1.5: -4.0}, {400: 'low'},
+                {400: float('nan')}):
+        with pytest.raises(ValueError, match='log_std_max_schedule'):
+            TrainConfig(log_std_max_schedule=bad)
+    with pytest.raises(ValueError, match='log_std_min'):
+        Trainer(tiny(tmp_path / 'low', 400, log_std_max_schedule={200: -30.0}))

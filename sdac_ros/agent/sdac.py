@@ -666,6 +666,17 @@ class SDAC:
         stats['time/line_search'] = times[3] - times[2]
         return stats
 
+    def set_log_std_max(self, log_std_max: float) -> None:
+        """Move the upper clamp of the actor's log σ (the training loop's
+        `log_std_max_schedule`); the weights stay, so where the head's raw log σ lies above
+        the new cap, σ = e^log_std_max in acting, in the policy step and in exports.
+        `cfg.log_std_max` keeps the value the actor was built with."""
+        value = float(log_std_max)
+        if not (math.isfinite(value) and value > self.actor.log_std_min):
+            raise ValueError(f'log_std_max must be finite and > log_std_min '
+                             f'({self.actor.log_std_min}), got {log_std_max!r}')
+        self.actor.log_std_max = value
+
     def load_policy(self, tensors: dict[str, torch.Tensor]) -> None:
         """Take the actor and the observation normaliser of a policy file (`export_policy`'s
         tensors, e.g. Policy.tensors()); critics, optimisers and replay are left as they are.

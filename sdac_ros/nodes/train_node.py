@@ -69,6 +69,9 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
                     "(critics fresh); '' = off", None),
     'critic_warmup_updates': ('the first this many updates train the critics only',
                               (0, 2**31 - 1)),
+    'log_std_max_schedule': ("the actor's log-std cap from an env step on, a YAML/JSON mapping "
+                             '"{400000: -4.0, 480000: -4.5}" (\'{}\' = the cap stays sdac\'s '
+                             'log_std_max)', None),
     'collector': ('local: in-process fleet; topic: transitions from /sdac/transitions',
                   ('local', 'topic')),
     'tensorboard': ('also write TensorBoard scalars to run_dir/tb (if torch.utils.tensorboard '
@@ -93,7 +96,7 @@ NODE_PARAMETERS: dict[str, tuple[Any, str, Any]] = {
                        None),
 }
 
-_STRING_MAPPINGS = ('sdac', 'task')
+_STRING_MAPPINGS = ('sdac', 'task', 'log_std_max_schedule')
 
 
 def parameter_defaults() -> dict[str, Any]:
@@ -150,7 +153,7 @@ def parse_mapping(name: str, text: str) -> dict[str, Any]:
 def train_config_from_params(values: Mapping[str, Any]):
     """TrainConfig from node parameter values (the TRAIN_PARAMETERS; others are ignored).
 
-    'sdac' and 'task' are YAML/JSON mapping strings. Missing names keep TrainConfig defaults.
+    'sdac', 'task' and 'log_std_max_schedule' are YAML/JSON mapping strings. Missing names keep TrainConfig defaults.
     ValueError / KeyError (from TrainConfig) name a bad value.
     """
     from sdac_ros.training import TrainConfig

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-__all__ = ['TrainConfig']
+__all__ = ['TrainConfig', 'log_std_cap']
 
 
 @dataclass
@@ -73,6 +74,14 @@ class TrainConfig:
     `init_policy`, whose critics start untrained, or for an `init_from` branch whose critics
     should first catch up with changed settings (counted from the update count it starts at).
     0: every update steps the policy."""
+    log_std_max_schedule: dict[int, float] = field(default_factory=dict)
+    """Anneal the cap of the actor's log σ: {N: L, ...} sets the cap to L from environment
+    step N on (before the first N it is `sdac.log_std_max`); the network is unchanged, so
+    where the head's raw log σ lies above L, σ = e^L. It takes effect at the first episode
+    round (local fleet) or update (ROS actors) at or after N, and is a pure function of the
+    step count, so a resumed run follows it too. Why: a policy that learned to walk under
+    exploration noise σ can be toppled by that same noise once it walks faster, and then
+    every update is a recovery step (Laikago recipe; session 14). {}: the cap stays fixed."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False
@@ -93,6 +102,8 @@ class TrainConfig:
         if self.critic_warmup_updates < 0:
             raise ValueError(f'critic_warmup_updates must be >= 0, got '
                              f'{self.critic_warmup_updates}')
+        self.log_std_max_schedule = _step_schedule(self.log_std_max_schedule,
+                                                   'log_std_max_schedule')
         if self.collector not in ('local', 'topic'):
             raise ValueError(f"collector must be 'local' or 'topic', got {self.collector!r}")
         if self.device not in ('auto', 'cpu', 'cuda') and not self.device.startswith('cuda:'):
@@ -120,6 +131,39 @@ class TrainConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
+
+
+def log_std_cap(cfg: 'TrainConfig', steps: int, default: float) -> float:
+    """The actor's log σ cap at `steps` environment steps under cfg.log_std_max_schedule
+    (`default`, the agent's own log_std_max, before its first step)."""
+    cap = default
+    for start, value in cfg.log_std_max_schedule.items():     # ascending (see _step_schedule)
+        if steps >= start:
+            cap = value
+    return cap
+
+
+def _step_schedule(values: Any, name: str) -> dict[int, float]:
+    """{env step: value} with int steps >= 0 (YAML / JSON keys may be strings of ints) and
+    float values, sorted by step; ValueError naming the field on anything else."""
+    if values is None:
+        return {}
+    if not isinstance(values, dict):
+        raise ValueError(f'{name} must be a mapping {{env step: value}}, got {values!r}')
+    out: dict[int, float] = {}
+    for key, value in values.items():
+        try:
+            step = int(key)
+            if isinstance(key, float) or isinstance(key, bool) or step < 0:
+                raise ValueError
+        except (TypeError, ValueError):
+            raise ValueError(f'{name}: steps must be integers >= 0, got {key!r}') from None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value):
+            raise ValueError(f'{name}: the value at step {step} must be a finite number, '
+                             f'got {value!r}')
+        out[step] = float(value)
+    return dict(sorted(out.items()))
 
 
 #: training-YAML fields that a recipe merges key by key into its base's

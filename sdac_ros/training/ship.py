@@ -51,6 +51,16 @@ def _lineage_lines(trainer: dict) -> list[str]:
     return lines
 
 
+def _schedule_lines(schedule: dict) -> list[str]:
+    """Card line for a run whose log σ cap was annealed (TrainConfig.log_std_max_schedule;
+    keys are env steps, strings once stored as JSON)."""
+    if not schedule:
+        return []
+    steps = ', '.join(f'log σ ≤ {float(v):g} from {int(k):,d} steps'
+                      for k, v in sorted(schedule.items(), key=lambda kv: int(kv[0])))
+    return [f'- exploration noise annealed (`log_std_max_schedule`): {steps}']
+
+
 HELDOUT_SEEDS = (1, 2, 3)
 
 
@@ -127,6 +137,7 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
             f'- file: `{path.name}` (actor + observation normaliser, safetensors)',
             _robot_line(name),
             f'- preset: `{info["preset"]}`, overrides: `{json.dumps(info["sdac_overrides"])}`',
+            *_schedule_lines(train_cfg.get('log_std_max_schedule') or {}),
             f'- task settings: `{json.dumps(info["task"])}`',
             *_task_lines(info['task']),
             f'- training: {info["steps"]:,d} env steps, '

@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 from sdac_ros.agent import checkpoint
-from sdac_ros.training.config import TrainConfig
+from sdac_ros.training.config import TrainConfig, log_std_cap
 
 __all__ = ['RunDirInUse', 'Trainer', 'build_sdac_config']
 
@@ -230,6 +230,11 @@ class Trainer:
                               device=cfg.device)
             if cfg.init_policy:
                 self._init_policy(Path(cfg.init_policy))
+        for start, cap in cfg.log_std_max_schedule.items():
+            if not cap > self.agent.actor.log_std_min:
+                raise ValueError(f'log_std_max_schedule: the cap {cap} at step {start} must be '
+                                 f'> sdac.log_std_min ({self.agent.actor.log_std_min})')
+        self._apply_log_std_schedule()
         # rows after the checkpoint's step were logged by a run that was then killed
         self.logger = CsvLog(self.run_dir / 'progress.csv', max_steps=self.steps)
         self.eval_log = CsvLog(self.run_dir / 'eval.csv', max_steps=self.steps)
@@ -327,6 +332,13 @@ class Trainer:
         self.lineage = list(s.get('lineage', []))
         self.start_updates = int(s.get('start_updates', 0))
 
+    def _apply_log_std_schedule(self) -> None:
+        """The actor's log σ cap for the current step count (TrainConfig.log_std_max_schedule;
+        the agent's own sdac.log_std_max before the schedule's first step)."""
+        if self.cfg.log_std_max_schedule:
+            self.agent.set_log_std_max(log_std_cap(self.cfg, self.steps,
+                                                   self.agent.cfg.log_std_max))
+
     def _policy_step_due(self) -> bool:
         """False during the critic warm-up: this run_dir's first `critic_warmup_updates`
         updates (a warm start from another run's checkpoint counts from its update count)."""
@@ -372,6 +384,7 @@ class Trainer:
         ep_len = self.task_cfg.episode_length
         while self.steps < self.cfg.total_steps:
             t_round = time.perf_counter()
+            self._apply_log_std_schedule()
             obs = env.reset(seed=self.round_seed)
             ep_reward = np.zeros(n)
             ep_costs = np.zeros((n, env.num_costs))
@@ -529,6 +542,7 @@ class Trainer:
             return None
         t0 = time.perf_counter()
         self.steps_since_update = 0
+        self._apply_log_std_schedule()
         stats = self.agent.update(policy_step=self._policy_step_due())
         self.updates += 1
         self.elapsed += time.perf_counter() - t0
