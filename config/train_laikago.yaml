@@ -19,10 +19,17 @@
 #   the 4000-step batch). With the fast preset's 5 epochs the tilt critic's mean at the live
 #   states was 2.5-4.4x below the realized cost-to-go (bench/probe_cost_critic.py): the rare,
 #   large fall costs are underfit, and F_k over the live states saw a third of the hazard.
-# The shipped interim policy (policies/laikago_kp200.md) is this recipe, seed 0, from
-# scratch (run lk_e20, session 13). The previous recipe (5 critic epochs, latest 1000,
-# policy_frozen act) needed three sigma-lowering branches to reach 0.450 at 1.15 M steps;
-# its seed 1 fell from 50 k steps and stood. Seed robustness of this recipe is not tested yet.
+# - exploration noise annealed (log_std_max_schedule, session 14): sigma capped at e^-4 from
+#   408 k steps and e^-4.5 from 480 k. By 400 k the policy walks, and the noise it learned
+#   under then topples it (48 robots at sigma e^-3: 19 % fell; at e^-4: none), so every
+#   update was a recovery step and RMS v_x sat at 0.38-0.40; under the lower caps the
+#   fleet keeps the limits, the updates are reward steps again, and it went 0.365 -> 0.271.
+# The shipped interim policy (policies/laikago_kp200.md) is this recipe, seed 0: run lk_e20
+# (session 13, from scratch) to 408 k, then the branches lk_ls4 (cap e^-4) and lk_ls45
+# (cap e^-4.5) that the schedule names, 552 k steps in all. The previous recipe (5 critic
+# epochs, latest 1000, policy_frozen act) needed three sigma-lowering branches to reach
+# 0.450 at 1.15 M steps; its seed 1 fell from 50 k steps and stood. Seed robustness of this
+# recipe is not tested yet.
 base: train.yaml
 robot: laikago_kp200
 run_dir: runs/laikago
@@ -42,3 +49,4 @@ task:
   foot_lift_height: 0.05
   mirror: true
   attitude_gains: [3.0, 0.3, 3.0, 0.3]
+log_std_max_schedule: {408000: -4.0, 480000: -4.5}
