@@ -153,7 +153,8 @@ def parse_mapping(name: str, text: str) -> dict[str, Any]:
 def train_config_from_params(values: Mapping[str, Any]):
     """TrainConfig from node parameter values (the TRAIN_PARAMETERS; others are ignored).
 
-    'sdac', 'task' and 'log_std_max_schedule' are YAML/JSON mapping strings. Missing names keep TrainConfig defaults.
+    'sdac', 'task' and 'log_std_max_schedule' are YAML/JSON mapping strings. Missing names
+    keep TrainConfig defaults.
     ValueError / KeyError (from TrainConfig) name a bad value.
     """
     from sdac_ros.training import TrainConfig
