@@ -28,8 +28,9 @@
 # (session 13, from scratch) to 408 k, then the branches lk_ls4 (cap e^-4) and lk_ls45
 # (cap e^-4.5) that the schedule names, 552 k steps in all. The previous recipe (5 critic
 # epochs, latest 1000, policy_frozen act) needed three sigma-lowering branches to reach
-# 0.450 at 1.15 M steps; its seed 1 fell from 50 k steps and stood. Seed robustness of this
-# recipe is not tested yet.
+# 0.450 at 1.15 M steps; its seed 1 fell from 50 k steps and stood. This recipe on seed 1, from
+# scratch (run lk_sch_s1, session 14): 0.48 at 336-432 k, then under the schedule 0.299 at
+# 552 k (held-out 0.366 / 0.221 / 0.321, every limit, no fall).
 base: train.yaml
 robot: laikago_kp200
 run_dir: runs/laikago
