@@ -181,6 +181,10 @@ def test_watchdog_safe_stand_until_the_state_returns(graph, spec):
     from std_srvs.srv import SetBool
 
     g = graph
+    # the module's graph may have had a safe stand already (a > 0.3 s stall of the state
+    # stream under load trips the watchdog too): count this pause's own
+    before = int(_wait_status(g, ': policy', lambda s: s[0] == 'ok', 20.0,
+                              'the policy running')[2]['safe_stands'])
     assert g.call(SetBool, '/sim_bridge_node/pause', SetBool.Request(data=True)).success
     status = _wait_status(g, ': policy', lambda s: s[0] == 'error', 20.0,
                           'the safe stand on /diagnostics')
@@ -199,4 +203,4 @@ def test_watchdog_safe_stand_until_the_state_returns(graph, spec):
     assert status[2]['mode'] == 'running'
     g.spin_until(lambda: len(g.received['joint_states']) > n_states + 20, 20.0,
                  'the state flowing again')
-    assert int(status[2]['safe_stands']) == 1
+    assert int(status[2]['safe_stands']) == before + 1
