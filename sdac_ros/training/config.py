@@ -133,11 +133,11 @@ class TrainConfig:
         return dataclasses.asdict(self)
 
 
-def log_std_cap(cfg: 'TrainConfig', steps: int, default: float) -> float:
-    """The actor's log σ cap at `steps` environment steps under cfg.log_std_max_schedule
+def log_std_cap(schedule: dict[int, float], steps: int, default: float) -> float:
+    """The actor's log σ cap at `steps` environment steps under a log_std_max_schedule
     (`default`, the agent's own log_std_max, before its first step)."""
     cap = default
-    for start, value in cfg.log_std_max_schedule.items():     # ascending (see _step_schedule)
+    for start, value in schedule.items():                     # ascending (see _step_schedule)
         if steps >= start:
             cap = value
     return cap
@@ -154,7 +154,7 @@ def _step_schedule(values: Any, name: str) -> dict[int, float]:
     for key, value in values.items():
         try:
             step = int(key)
-            if isinstance(key, float) or isinstance(key, bool) or step < 0:
+            if isinstance(key, (float, bool)) or step < 0:
                 raise ValueError
         except (TypeError, ValueError):
             raise ValueError(f'{name}: steps must be integers >= 0, got {key!r}') from None

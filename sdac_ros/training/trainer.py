@@ -230,11 +230,12 @@ class Trainer:
                               device=cfg.device)
             if cfg.init_policy:
                 self._init_policy(Path(cfg.init_policy))
-        for start, cap in cfg.log_std_max_schedule.items():
-            if not cap > self.agent.actor.log_std_min:
-                raise ValueError(f'log_std_max_schedule: the cap {cap} at step {start} must be '
-                                 f'> sdac.log_std_min ({self.agent.actor.log_std_min})')
-        self._apply_log_std_schedule()
+        for start, cap in cfg.log_std_max_schedule.items():   # every cap is valid: fail now
+            try:
+                self.agent.set_log_std_max(cap)
+            except ValueError as exc:
+                raise ValueError(f'log_std_max_schedule at step {start}: {exc}') from None
+        self._apply_log_std_schedule()                          # the cap of this step
         # rows after the checkpoint's step were logged by a run that was then killed
         self.logger = CsvLog(self.run_dir / 'progress.csv', max_steps=self.steps)
         self.eval_log = CsvLog(self.run_dir / 'eval.csv', max_steps=self.steps)
@@ -336,7 +337,7 @@ class Trainer:
         """The actor's log σ cap for the current step count (TrainConfig.log_std_max_schedule;
         the agent's own sdac.log_std_max before the schedule's first step)."""
         if self.cfg.log_std_max_schedule:
-            self.agent.set_log_std_max(log_std_cap(self.cfg, self.steps,
+            self.agent.set_log_std_max(log_std_cap(self.cfg.log_std_max_schedule, self.steps,
                                                    self.agent.cfg.log_std_max))
 
     def _policy_step_due(self) -> bool:
