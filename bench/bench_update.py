@@ -85,12 +85,16 @@ def time_td(batch: int, length: int, signals: int, atoms: int, ref_pairs: int) -
     rho = torch.rand(b, length, generator=g) * 1.5
     term = torch.zeros(b, length, dtype=torch.bool)
     trunc = torch.rand(b, length, generator=g) < 0.01
-    td_lambda_targets(r, z, rho, term, trunc, 0.99, 0.97, 2 * atoms)      # warm up
-    reps = 3
-    t0 = time.perf_counter()
-    for _ in range(reps):
-        td_lambda_targets(r, z, rho, term, trunc, 0.99, 0.97, 2 * atoms)
-    t_vec = (time.perf_counter() - t0) / reps
+    def timed(loop: str) -> float:
+        td_lambda_targets(r, z, rho, term, trunc, 0.99, 0.97, 2 * atoms, loop=loop)  # warm up
+        reps = 3
+        t0 = time.perf_counter()
+        for _ in range(reps):
+            td_lambda_targets(r, z, rho, term, trunc, 0.99, 0.97, 2 * atoms, loop=loop)
+        return (time.perf_counter() - t0) / reps
+
+    t_torch = timed('torch')
+    t_vec = timed('numpy')
     n_seg = max(1, ref_pairs)
     t0 = time.perf_counter()
     td_lambda_targets_reference(r[:n_seg, :, :1].numpy(), z[:n_seg, :, :1].numpy(),
@@ -100,7 +104,8 @@ def time_td(batch: int, length: int, signals: int, atoms: int, ref_pairs: int) -
     print(f'[TD(λ) targets] {batch} samples × {signals} signals, {2 * atoms} atoms: vectorised '
           f'{t_vec:.3f} s, per-sample loop {t_ref:.1f} s (extrapolated from {n_seg} '
           f'segment·signal pairs of {b * signals}) → ratio vectorised/loop = '
-          f'1/{t_ref / t_vec:.0f}')
+          f'1/{t_ref / t_vec:.0f}; the torch time loop (what a GPU runs) {t_torch:.3f} s on '
+          f'this CPU → numpy/torch = {t_vec / t_torch:.2f}')
 
 
 def matmul_probe() -> float:

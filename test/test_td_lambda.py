@@ -173,3 +173,35 @@ def test_equal_weight_ties_are_not_biased_downwards():
     # γ = 1, r = 0: every target is a mixture of the Z' atoms; the means must not drift
     drift = (out.mean(-1) - z.mean(-1)).mean()
     assert abs(float(drift)) < 0.1 * float(z.std())
+
+
+
+def _both_loops(r, z, rho, term, done, lam, m_out):
+    return (td_lambda_targets(r, z, rho, term, done, 0.99, lam, m_out, loop='numpy'),
+            td_lambda_targets(r, z, rho, term, done, 0.99, lam, m_out, loop='torch'))
+
+
+@pytest.mark.parametrize('lam', [0.0, 0.5, 0.97, 1.0])
+def test_numpy_and_torch_loops_agree(lam):
+    """The CPU loop (numpy argsort + a histogram read-off) and the torch loop (sort +
+    searchsorted, what a GPU runs) are the same recursion: equal in float64, ties included
+    (λ = 0.5, ρ = 1 puts CDF steps exactly on the τ_j), and within float32 rounding of the
+    float64 reference in float32."""
+    r, z, rho, term, done = random_batch(7 + int(10 * lam), b=6, length=30, s=4, a=12)
+    for m_out in (12, 25):
+        cpu, other = _both_loops(r, z, rho, term, done, lam, m_out)
+        np.testing.assert_array_equal(cpu.numpy(), other.numpy())
+    ones = torch.ones_like(rho)
+    cpu, other = _both_loops(r, z, ones, term, done, 0.5, 12)
+    np.testing.assert_array_equal(cpu.numpy(), other.numpy())
+    cpu, other = _both_loops(r.float(), z.float(), rho.float(), term, done, lam, 25)
+    assert cpu.dtype == other.dtype == torch.float32
+    ref = td_lambda_targets_reference(r.numpy(), z.numpy(), rho.numpy(), term.numpy(),
+                                      done.numpy(), 0.99, lam, 25)
+    # a CDF within float32 rounding of a tie level may pick the neighbouring atom in
+    # either loop, rarely (about 1 target atom in 1000 here)
+    for out in (cpu, other):
+        close = np.isclose(out.numpy(), ref, rtol=0, atol=1e-4)
+        assert close.mean() > 0.995, close.mean()
+    with pytest.raises(ValueError, match='loop'):
+        td_lambda_targets(r, z, rho, term, done, 0.99, lam, loop='numba')

@@ -78,7 +78,7 @@ def _check(rewards: torch.Tensor, next_values: torch.Tensor, rho: torch.Tensor,
 
 def td_lambda_targets(rewards: torch.Tensor, next_atoms: torch.Tensor, rho: torch.Tensor,
                       terminated: torch.Tensor, done: torch.Tensor, gamma: float, lam: float,
-                      n_target_atoms: int | None = None) -> torch.Tensor:
+                      n_target_atoms: int | None = None, loop: str = 'auto') -> torch.Tensor:
     """TD(λ) target distributions for every step of every segment and signal.
 
     Args:
@@ -89,10 +89,17 @@ def td_lambda_targets(rewards: torch.Tensor, next_atoms: torch.Tensor, rho: torc
         done: (B, L) any episode end at step t (terminated or truncated): cuts the trace.
         gamma, lam: discount γ and trace decay λ.
         n_target_atoms: M' (default A).
+        loop: the time loop's implementation: 'numpy' (CPU tensors only), 'torch', or
+            'auto' = numpy on CPU (quicker there, see `_project_backwards_numpy`), torch on
+            other devices. Both are the same recursion (equal in float64).
     Returns:
         (B, L, S, M') sorted target atoms Ẑ^proj_t.
     """
     _check(rewards, next_atoms, rho, terminated, done, gamma, lam, atoms=True)
+    if loop not in ('auto', 'numpy', 'torch'):
+        raise ValueError(f"loop must be 'auto', 'numpy' or 'torch', got {loop!r}")
+    if loop == 'numpy' and next_atoms.device.type != 'cpu':
+        raise ValueError(f"loop='numpy' needs CPU tensors, got {next_atoms.device}")
     b, l, s, a1 = next_atoms.shape
     m_out = a1 if n_target_atoms is None else int(n_target_atoms)
     dt, dev = next_atoms.dtype, next_atoms.device
@@ -123,8 +130,11 @@ def td_lambda_targets(rewards: torch.Tensor, next_atoms: torch.Tensor, rho: torc
     # the CDF steps within tol of τ_j (a tie), where the midpoint of the two is taken
     queries = torch.cat([taus - tol, taus + tol]).expand(b, s, 2 * m_out).contiguous()
     out = torch.empty(b, l, s, m_out, dtype=dt, device=dev)
-    with _one_thread(dev):
-        _project_backwards(z1_all, rewards, keep, w1, wt, queries, out)
+    if loop == 'numpy' or (loop == 'auto' and dev.type == 'cpu'):
+        _project_backwards_numpy(z1_all, rewards, keep, w1, wt, tol, out)
+    else:
+        with _one_thread(dev):
+            _project_backwards(z1_all, rewards, keep, w1, wt, queries, out)
     return out
 
 
@@ -156,6 +166,61 @@ def _project_backwards(z1_all: torch.Tensor, rewards: torch.Tensor, keep: torch.
         if t > 0:
             # Ẑ^tot_{t−1} = r_{t−1} + γ(1 − term_{t−1})Ẑ^proj_t
             z_tot = rewards[:, t - 1].unsqueeze(-1) + keep[:, t - 1, None, None] * z_proj
+
+
+def _project_backwards_numpy(z1_all: torch.Tensor, rewards: torch.Tensor, keep: torch.Tensor,
+                             w1: torch.Tensor, wt: torch.Tensor, tol: float,
+                             out: torch.Tensor) -> None:
+    """`_project_backwards` on CPU tensors, in numpy (same steps, same tie rule).
+
+    Each step works on B·S rows of ~100 atoms, where a torch op's dispatch and its batched
+    sort and searchsorted cost more than the arithmetic; numpy's (SIMD) argsort is ~3x
+    quicker there, and the quantile read-off needs no search: τ_j ± tol are a regular grid,
+    so the first atom k with CDF_k ≥ q_j is #{k : CDF_k < q_j} = #{k : m_k ≤ j} with
+    m_k = ⌊CDF_k·M' − ½ ∓ tol·M'⌋ + 1 (the first level above CDF_k), a histogram of m_k and
+    its running sum. Writes Ẑ^proj_t into out (B, L, S, M')."""
+    z1, rew, kp = (x.detach().numpy() for x in (z1_all, rewards, keep))
+    w1n, wtn = w1.detach().numpy(), wt.detach().numpy()
+    res = out.numpy()                                            # a view: writes go to out
+    b, l, s, a1 = z1.shape
+    m_out = res.shape[-1]
+    rows = b * s
+    bins = m_out + 1
+    offset = (np.arange(rows, dtype=np.int32) * bins)[:, None]   # one histogram per row
+    z_tot = z1[:, l - 1]
+    for t in range(l - 1, -1, -1):
+        a2 = z_tot.shape[-1]
+        n = a1 + a2
+        atoms = np.concatenate([z1[:, t], z_tot], axis=-1).reshape(rows, n)
+        order = np.argsort(atoms, axis=-1)         # ties in any order: equal atoms, same value
+        sorted_atoms = np.take_along_axis(atoms, order, axis=-1)
+        # CDF after k + 1 atoms, c of them from Ẑ^tot: (k + 1 − c)·w1/A + c·wt/A2
+        c = np.cumsum(order >= a1, axis=-1, dtype=z1.dtype)
+        ks = np.arange(1, n + 1, dtype=z1.dtype)
+        p1 = np.repeat(w1n[:, t] / a1, s)[:, None]
+        pt = np.repeat(wtn[:, t] / a2, s)[:, None]
+        # CDF·M' − ½ in the atoms' dtype, as torch's loop forms the CDF (the tie window
+        # 2·tol·M' is far wider than its rounding)
+        level = ks * (p1 * m_out) + c * ((pt - p1) * m_out) - 0.5
+        # query τ_j − tol: m_k = ⌊level_k + tol·M'⌋ + 1 (clipped; m_k = M' counts for no j)
+        m_lo = np.clip(np.floor(level + tol * m_out).astype(np.int32) + 1, 0, m_out)
+        hist = np.bincount((m_lo + offset).ravel(), minlength=rows * bins).reshape(rows, bins)
+        first = np.cumsum(hist[:, :m_out], axis=-1)              # #{k : CDF_k < τ_j − tol}
+        lo = np.take_along_axis(sorted_atoms, np.minimum(first, n - 1), axis=-1)
+        # query τ_j + tol: the same count plus the atoms whose CDF lies within tol of τ_j
+        # (m_k one lower there: a tie, where the midpoint of the two atoms is taken)
+        m_hi = np.clip(np.floor(level - tol * m_out).astype(np.int32) + 1, 0, m_out)
+        tie = m_hi < m_lo
+        if tie.any():
+            extra = np.bincount((m_hi + offset)[tie], minlength=rows * bins).reshape(rows, bins)
+            hi = np.take_along_axis(sorted_atoms, np.minimum(first + extra[:, :m_out], n - 1),
+                                    axis=-1)
+            lo = 0.5 * (lo + hi)
+        z_proj = lo.reshape(b, s, m_out).astype(z1.dtype, copy=False)
+        res[:, t] = z_proj
+        if t > 0:
+            # Ẑ^tot_{t−1} = r_{t−1} + γ(1 − term_{t−1})Ẑ^proj_t
+            z_tot = rew[:, t - 1, :, None] + kp[:, t - 1, None, None] * z_proj
 
 
 def td_lambda_returns(rewards: torch.Tensor, next_values: torch.Tensor, rho: torch.Tensor,
