@@ -208,7 +208,8 @@ def _project_backwards_numpy(z1_all: torch.Tensor, rewards: torch.Tensor, keep: 
         first = np.cumsum(hist[:, :m_out], axis=-1)              # #{k : CDF_k < τ_j − tol}
         lo = np.take_along_axis(sorted_atoms, np.minimum(first, n - 1), axis=-1)
         # query τ_j + tol: the same count plus the atoms whose CDF lies within tol of τ_j
-        # (m_k one lower there: a tie, where the midpoint of the two atoms is taken)
+        # (m_k one lower there, never more since 2·tol·M' ≪ 1: a tie, where the midpoint
+        # of the two atoms is taken)
         m_hi = np.clip(np.floor(level - tol * m_out).astype(np.int32) + 1, 0, m_out)
         tie = m_hi < m_lo
         if tie.any():
