@@ -30,7 +30,9 @@
 # epochs, latest 1000, policy_frozen act) needed three sigma-lowering branches to reach
 # 0.450 at 1.15 M steps; its seed 1 fell from 50 k steps and stood. This recipe on seed 1, from
 # scratch (run lk_sch_s1, session 14): 0.48 at 336-432 k, then under the schedule 0.299 at
-# 552 k (held-out 0.366 / 0.221 / 0.321, every limit, no fall).
+# 552 k (held-out 0.366 / 0.221 / 0.321, every limit, no fall) and 0.285 at 624 k (session
+# 15). Past ~550 k every run of this recipe sits at 0.28-0.34: the gait then runs about as
+# fast as eq. 20's power term allows (bench/probe_tracking.py, session 15).
 base: train.yaml
 robot: laikago_kp200
 run_dir: runs/laikago
