@@ -1,23 +1,13 @@
 """bench/probe_cost_critic.py: the realized cost-to-go it checks the critics against, and a
 run of the probe on a tiny training checkpoint."""
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
+from bench_module import load_bench
 
 
 @pytest.fixture(scope='module')
 def probe():
-    spec = importlib.util.spec_from_file_location('probe_cost_critic',
-                                                  ROOT / 'bench' / 'probe_cost_critic.py')
-    module = importlib.util.module_from_spec(spec)
-    sys.modules['probe_cost_critic'] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_bench('probe_cost_critic')
 
 
 def test_cost_to_go_discounts_and_adds_the_frozen_tail(probe):

@@ -1,11 +1,10 @@
 """bench/probe_tracking.py: at scale 1 it reproduces sdac-eval's figures; a scaled command
 reaches the policy while the score stays on the true command; bad options are refused."""
-import importlib.util
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from bench_module import load_bench
 
 ROOT = Path(__file__).resolve().parents[1]
 POLICY = ROOT / 'policies' / 'mini_cheetah.safetensors'
@@ -13,12 +12,7 @@ POLICY = ROOT / 'policies' / 'mini_cheetah.safetensors'
 
 @pytest.fixture(scope='module')
 def probe():
-    spec = importlib.util.spec_from_file_location('probe_tracking',
-                                                  ROOT / 'bench' / 'probe_tracking.py')
-    module = importlib.util.module_from_spec(spec)
-    sys.modules['probe_tracking'] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_bench('probe_tracking')
 
 
 @pytest.fixture(scope='module')
