@@ -42,6 +42,14 @@ def test_ship_writes_policy_and_card_then_eval_reads_it(run_dir, tmp_path, capsy
     assert 'RMS v_x' in out and 'cost rate contact_timing' in out and 'fall rate' in out
 
 
+def test_card_names_each_task_deviation():
+    from sdac_ros.training.ship import _task_lines
+    assert _task_lines({}) == []                            # the paper's task: nothing to name
+    lines = _task_lines({'power_weight': 5e-4, 'mirror': True})
+    assert len(lines) == 2
+    assert any('power weight 0.0005' in l and "paper's reward: 1e-3" in l for l in lines)
+
+
 def test_ship_a_kept_policy_file_of_the_run(run_dir, tmp_path):
     """`--policy-file`: ship an exported policy (e.g. a kept best_policy copy), not the
     run's current actor; the run's checkpoint still supplies the card's facts."""

@@ -167,6 +167,14 @@ _TASK_NOTES = {
     'ankle_gains': 'ankle term [k_θ, k_θ̇] = {ankle_gains} in the reference (a deviation from '
                    'the paper\'s task: the soles have pitch feedback)',
     'mirror': 'left/right mirroring of observation and action (as in the public code)',
+    'reward_scale': 'reward scale {reward_scale} in eq. 20 (a deviation from the paper\'s '
+                    'reward: -0.1)',
+    'lin_vel_weight': 'tracking weight {lin_vel_weight} on ‖v_xy − v_xy^cmd‖² in eq. 20 (a '
+                      'deviation from the paper\'s reward: 1)',
+    'ang_vel_weight': 'tracking weight {ang_vel_weight} on (ω_z − ω_z^cmd)² in eq. 20 (a '
+                      'deviation from the paper\'s reward: 1)',
+    'power_weight': 'power weight {power_weight} on Σ|τ·q̇| in eq. 20 (a deviation from the '
+                    'paper\'s reward: 1e-3)',
     'command_focus_fraction': '{command_focus_fraction} of the training episodes draw their '
                               'command from {command_focus_ranges} (training distribution '
                               'only; the evaluation uses the full ranges)',
