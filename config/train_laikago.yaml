@@ -24,9 +24,13 @@
 #   under then topples it (48 robots at sigma e^-3: 19 % fell; at e^-4: none), so every
 #   update was a recovery step and RMS v_x sat at 0.38-0.40; under the lower caps the
 #   fleet keeps the limits, the updates are reward steps again, and it went 0.365 -> 0.271.
-# The shipped interim policy (policies/laikago_kp200.md) is this recipe, seed 0: run lk_e20
-# (session 13, from scratch) to 408 k, then the branches lk_ls4 (cap e^-4) and lk_ls45
-# (cap e^-4.5) that the schedule names, 552 k steps in all. The previous recipe (5 critic
+# The shipped policy (policies/laikago_kp200.md) is this recipe, seed 0, to 552 k steps (run
+# lk_e20 from scratch to 408 k, then the branches lk_ls4 (cap e^-4) and lk_ls45 (cap e^-4.5)
+# that the schedule names; RMS v_x 0.271), then a branch with eq. 20's power weight halved
+# (session 15, a deviation from the paper's reward; 0.232 at 624 k):
+#   sdac-train --config config/train_laikago.yaml --run-dir runs/lk_pw5
+#     --init-from runs/lk_ls45/best_checkpoint.safetensors --task power_weight=0.0005
+# This file keeps the paper's weight. The previous recipe (5 critic
 # epochs, latest 1000, policy_frozen act) needed three sigma-lowering branches to reach
 # 0.450 at 1.15 M steps; its seed 1 fell from 50 k steps and stood. This recipe on seed 1, from
 # scratch (run lk_sch_s1, session 14): 0.48 at 336-432 k, then under the schedule 0.299 at
