@@ -125,14 +125,14 @@ def td_lambda_targets(rewards: torch.Tensor, next_atoms: torch.Tensor, rho: torc
     w1 = w1 / safe_total                                         # Ẑ¹ share of the mass
     wt = torch.where(empty, torch.zeros_like(total), w_tot_all / safe_total)   # Ẑ^tot share
     tol = _tie_tolerance(dt)
-    taus = target_taus(m_out, dt, dev)
-    # first atom with CDF ≥ τ_j − tol and first with CDF ≥ τ_j + tol: the same atom unless
-    # the CDF steps within tol of τ_j (a tie), where the midpoint of the two is taken
-    queries = torch.cat([taus - tol, taus + tol]).expand(b, s, 2 * m_out).contiguous()
     out = torch.empty(b, l, s, m_out, dtype=dt, device=dev)
     if loop == 'numpy' or (loop == 'auto' and dev.type == 'cpu'):
         _project_backwards_numpy(z1_all, rewards, keep, w1, wt, tol, out)
     else:
+        taus = target_taus(m_out, dt, dev)
+        # first atom with CDF ≥ τ_j − tol and first with CDF ≥ τ_j + tol: the same atom
+        # unless the CDF steps within tol of τ_j (a tie), where the midpoint is taken
+        queries = torch.cat([taus - tol, taus + tol]).expand(b, s, 2 * m_out).contiguous()
         with _one_thread(dev):
             _project_backwards(z1_all, rewards, keep, w1, wt, queries, out)
     return out
