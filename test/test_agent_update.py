@@ -371,6 +371,6 @@ def test_policy_frozen_config():
         small_config(policy_frozen='skip')
     with pytest.raises(ValueError, match="'fixed' needs surrogate 'q'"):
         small_config(policy_frozen='fixed', surrogate='v')
-    # the option's first name (a bool) still reads, so that session 12's runs resume
-    assert small_config(policy_skip_frozen=True).policy_frozen == 'drop'
-    assert small_config(policy_skip_frozen=False).policy_frozen == 'act'
+    # the option's first name (session 12's bool) is gone: an unknown key, named
+    with pytest.raises(KeyError, match='policy_skip_frozen'):
+        small_config(policy_skip_frozen=True)

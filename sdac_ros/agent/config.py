@@ -292,11 +292,6 @@ class SDACConfig:
         hints = typing.get_type_hints(cls)
         names = [f.name for f in dataclasses.fields(cls)]
         unknown = sorted(set(values) - set(names))
-        if 'policy_skip_frozen' in unknown:     # session 12's first name of policy_frozen
-            values = dict(values)
-            skip = _coerce('policy_skip_frozen', values.pop('policy_skip_frozen'), bool)
-            values.setdefault('policy_frozen', 'drop' if skip else 'act')
-            unknown.remove('policy_skip_frozen')
         if unknown:
             raise KeyError(f'SDACConfig: unknown key(s) {unknown}; known: {names}')
         merged = (base if base is not None else cls()).to_dict()
