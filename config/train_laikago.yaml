@@ -30,7 +30,10 @@
 # (session 15, a deviation from the paper's reward; 0.232 at 624 k):
 #   sdac-train --config config/train_laikago.yaml --run-dir runs/lk_pw5
 #     --init-from runs/lk_ls45/best_checkpoint.safetensors --task power_weight=0.0005
-# This file keeps the paper's weight. The previous recipe (5 critic
+# This file keeps the paper's weight: the halved weight from scratch (session 16, runs
+# lk_pw5_s0 / lk_pw5_s1) reached 0.267 at 552 k on seed 0 (held-out 0.270 / 0.197 / 0.256)
+# and then 0.25-0.26 with evaluation falls, and 0.39-0.45 with falls on seed 1 to 600 k,
+# where this recipe's seed 1 had 0.299 at 552 k. The previous recipe (5 critic
 # epochs, latest 1000, policy_frozen act) needed three sigma-lowering branches to reach
 # 0.450 at 1.15 M steps; its seed 1 fell from 50 k steps and stood. This recipe on seed 1, from
 # scratch (run lk_sch_s1, session 14): 0.48 at 336-432 k, then under the schedule 0.299 at
