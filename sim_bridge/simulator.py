@@ -82,22 +82,33 @@ def _state_offset(model: mujoco.MjModel, component: mujoco.mjtState, spec: int) 
     return mujoco.mj_stateSize(model, lower)
 
 
-def _rotate_inverse(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """R(quat)^T v for batches: quat (N, 4) (w, x, y, z), v (N, 3) → (N, 3).
+def _rotate_inverse_parts(w, x, y, z, vx, vy, vz):
+    """The components of R(q)^T v, q = (w, x, y, z), v = (vx, vy, vz): floats or arrays.
 
     v' = v + w·t + u × t with t = 2·u × v and u = −(x, y, z), the vector part of the inverse
     rotation; written out per component (np.cross costs ~10× more at small N).
     """
-    w = quat[:, 0]
-    ux, uy, uz = -quat[:, 1], -quat[:, 2], -quat[:, 3]
-    vx, vy, vz = v[:, 0], v[:, 1], v[:, 2]
+    ux, uy, uz = -x, -y, -z
     tx = 2.0 * (uy * vz - uz * vy)
     ty = 2.0 * (uz * vx - ux * vz)
     tz = 2.0 * (ux * vy - uy * vx)
+    return (vx + w * tx + (uy * tz - uz * ty),
+            vy + w * ty + (uz * tx - ux * tz),
+            vz + w * tz + (ux * ty - uy * tx))
+
+
+def _rotate_inverse(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R(quat)^T v for batches: quat (N, 4) (w, x, y, z), v (N, 3) → (N, 3).
+
+    One robot (the bridge node, bench_task's N = 1 row) goes through Python floats: the same
+    IEEE double operations in the same order, so bit for bit the batched result, at a third
+    of the cost of ~30 ufunc calls on 1-element arrays.
+    """
+    if quat.shape[0] == 1:
+        return np.array([_rotate_inverse_parts(*quat[0].tolist(), *v[0].tolist())])
     out = np.empty_like(v)
-    out[:, 0] = vx + w * tx + (uy * tz - uz * ty)
-    out[:, 1] = vy + w * ty + (uz * tx - ux * tz)
-    out[:, 2] = vz + w * tz + (ux * ty - uy * tx)
+    out[:, 0], out[:, 1], out[:, 2] = _rotate_inverse_parts(
+        quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3], v[:, 0], v[:, 1], v[:, 2])
     return out
 
 
@@ -289,10 +300,10 @@ class Fleet:
             base_quat=quat,
             base_lin_vel=_rotate_inverse(quat, qvel[:, 0:3]),  # world → base frame, m/s
             base_ang_vel=qvel[:, 3:6].copy(),                  # free joint: base frame, rad/s
-            joint_pos=qpos[:, self._jq],
-            joint_vel=qvel[:, self._jv],
-            joint_torque=sd[:, self._torque_adr],
-            foot_contact=sd[:, self._contact_adr] > 0.5,
+            joint_pos=qpos.take(self._jq, axis=1),          # (take: fancy indexing, faster)
+            joint_vel=qvel.take(self._jv, axis=1),
+            joint_torque=sd.take(self._torque_adr, axis=1),
+            foot_contact=sd.take(self._contact_adr, axis=1) > 0.5,
         )
 
     # ------------------------------------------------------------------ stepping
@@ -307,13 +318,15 @@ class Fleet:
             raise ValueError(f'q_target contains NaN or inf (robots {bad.tolist()})')
         return q
 
-    def step(self, q_target) -> None:
+    def step(self, q_target, validate: bool = True) -> None:
         """One control step: substeps × timestep of physics towards constant joint targets.
 
         q_target: (N, n) joint targets, rad, clipped to [q_lower, q_upper]. Fallen robots are
-        not stepped (their targets are ignored).
+        not stepped (their targets are ignored). validate=False skips `check_targets` for a
+        caller whose targets are a finite float64 (N, n) array by construction (the task's
+        `action_to_target` of validated actions).
         """
-        q = self.check_targets(q_target)
+        q = self.check_targets(q_target) if validate else q_target
         self.unstable[:] = False
         if not self.fallen.any():                # common case: every robot steps
             active = self._all
@@ -386,7 +399,11 @@ class Fleet:
         everyone = active.size == self.num_envs
         S = self._S if everyone else self._S[active]
         qvel = self._qvel if everyone else self._qvel[active]
-        bad[active] |= ~np.isfinite(S).all(axis=1) | (np.abs(qvel) > self.max_abs_qvel).any(axis=1)
+        # NaN/inf anywhere in the state, or |qvel| too large (NaN compares False, so the
+        # finite test comes first); per robot only when the fleet-wide test fails
+        if not (np.isfinite(S).all() and np.abs(qvel).max() <= self.max_abs_qvel):
+            bad[active] |= (~np.isfinite(S).all(axis=1)
+                            | (np.abs(qvel) > self.max_abs_qvel).any(axis=1))
         if bad.any():
             ids = np.flatnonzero(bad)
             log.warning('%s fleet: unstable physics (NaN/inf, |qvel| > %g or a MuJoCo bad-state '

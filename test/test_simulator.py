@@ -5,6 +5,7 @@ import dataclasses
 import logging
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -208,6 +209,22 @@ def test_nan_in_qvel_resets_with_warning(name, backend, caplog):
     assert fleet.qpos[1, 2] == fleet.spec.init_height and not fleet.fallen[1]
     fleet.step(target)                            # flag holds for that step only
     assert not fleet.unstable.any()
+
+
+def test_rotate_inverse_one_robot_is_the_batched_result_bit_for_bit():
+    from sim_bridge.simulator import _rotate_inverse
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(64, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    v = rng.normal(size=(64, 3)) * 4.0
+    batched = _rotate_inverse(q, v)
+    one = np.concatenate([_rotate_inverse(q[i:i + 1], v[i:i + 1]) for i in range(64)])
+    np.testing.assert_array_equal(one, batched)     # the float path of N = 1: same bits
+    assert one.shape == (64, 3) and one.dtype == np.float64
+    for i in range(4):                              # and it is R(q)^T v
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, q[i])
+        np.testing.assert_allclose(batched[i], R.reshape(3, 3).T @ v[i], atol=1e-12)
 
 
 @pytest.mark.parametrize('name', ROBOTS)

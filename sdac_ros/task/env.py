@@ -168,7 +168,7 @@ class LocomotionEnv(VecEnv):
         a = check_actions(actions, self.num_envs, self.act_dim)
         fleet, ctrl, spec = self.fleet, self.controller, self.spec
         # a → filtered → q* (joint targets), at the time of s
-        fleet.step(ctrl.action_to_target(a, fleet.time, validate=False))
+        fleet.step(ctrl.action_to_target(a, fleet.time, validate=False), validate=False)
         state = fleet.state()
         self.last_state = state                         # s' (before any auto-reset)
         t = fleet.time                                  # (N,) s, gait clock of s'
