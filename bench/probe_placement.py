@@ -1,9 +1,11 @@
 """Open-loop balance probe: a recipe's reference (zero policy action) with a foot-placement
 feedback on the swing legs, under i.i.d. exploration-like action noise.
 
-Not part of the task: a "what if" probe for a reference term (session 16's lead for Cassie,
-whose trained fleet falls backwards once the pelvis leans past the toes' 45 N m). Per control
-step, with the stance leg the one whose planned contact holds (sin φ_i ≤ 0):
+Not part of the task: a "what if" probe for a reference term (session 16, for Cassie, whose
+trained fleet falls backwards once the pelvis leans past the toes' 45 N m). Open loop the
+term cut Cassie's falls 3.5x at σ = 0.025; trained on (docs/runs/cs_pl) it did not help, so
+it is not a task option. Per control step, with the stance leg the one whose planned contact
+holds (sin φ_i ≤ 0):
 
     d_x = (CoM − stance foot) · h_x          h_x: the base heading in the ground plane
     v_x = v_base · h_x                        (world frame base velocity)
