@@ -35,7 +35,10 @@ setup(
         # an open range makes pip fetch a multi-GB CUDA build.
         'torch>=2.2,<=2.13.0',
         'numpy>=1.24,<3',
-        'mujoco>=3.2,<5',
+        # mujoco: the shipped policies' evaluation tables (policies/*.md) were made with 4.0.x;
+        # 4.1.0 shifts them (Cassie RMS v_x 0.420 -> 0.421, contact timing 0.1704 -> 0.1633).
+        # Widen after re-evaluating the cards (sdac-eval --robot R).
+        'mujoco>=4.0.1,<4.1',
         'pin>=3.0,<5',
         'osqp>=1.0,<2',
         'safetensors>=0.4,<1',
