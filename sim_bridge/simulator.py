@@ -36,6 +36,7 @@ from concurrent.futures import ThreadPoolExecutor
 import mujoco
 import numpy as np
 
+from sim_bridge.couplings import JointCouplings
 from sim_bridge.robot import RobotSpec, load_robot, model_spec
 from sim_bridge.state import RobotState
 
@@ -164,6 +165,7 @@ class Fleet:
         self._torque_adr = np.array(
             [m.sensor_adr[sid[f'{SENSOR_PREFIX}torque_{i}']] for i in range(m.nu)])
         self._lo, self._hi = lo, hi
+        self._couplings = JointCouplings(m, spec.joint_names)  # e.g. Cassie's coupled tarsus
 
         # per-robot arrays
         self._nstate = mujoco.mj_stateSize(m, _FULL)
@@ -253,6 +255,7 @@ class Fleet:
         q[:, 0:3] = (0.0, 0.0, spec.init_height)               # base position, m
         q[:, 3:7] = (1.0, 0.0, 0.0, 0.0)                       # base upright
         q[:, self._jq] = np.clip(spec.default_q + noise, self._reset_lo, self._reset_hi)
+        self._couplings.apply(q, q[:, self._jq])               # passive joints follow
         self._S[idx] = 0.0
         self._qpos[idx] = q
         self._W[idx] = 0.0

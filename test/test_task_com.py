@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from sdac_ros.task import CenterOfMass
+from sim_bridge.couplings import JointCouplings
 from sim_bridge.robot import known_robots, load_robot
 from sim_bridge.state import RobotState
 
@@ -50,11 +51,12 @@ def test_pinocchio_com_matches_mujoco(robot):
     assert err.max() < 1e-3, f'{robot}: CoM differs by up to {err.max() * 1e3:.3f} mm'
 
     # the RobotState path (base pose + actuated joints) gives the same CoM when the other
-    # joints sit at qpos0
+    # joints sit at qpos0, except passive joints coupled to actuated ones, which follow them
     jadr = [mj.jnt_qposadr[mj.joint(n).id] for n in spec.joint_names]
     qpos_ref = np.repeat(mj.qpos0[None], len(qpos), 0)
     qpos_ref[:, :7] = qpos[:, :7]
     qpos_ref[:, jadr] = qpos[:, jadr]
+    JointCouplings(mj, spec.joint_names).apply(qpos_ref, qpos[:, jadr])
     n = len(qpos)
     state = RobotState(base_pos=qpos[:, :3], base_quat=qpos[:, 3:7],
                        base_lin_vel=np.zeros((n, 3)), base_ang_vel=np.zeros((n, 3)),

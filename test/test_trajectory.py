@@ -9,6 +9,7 @@ import pytest
 
 from sdac_ros.task import LocomotionController, TaskConfig
 from sdac_ros.task.trajectory import StrideGenerator
+from sim_bridge.couplings import JointCouplings
 from sim_bridge.robot import known_robots, load_robot
 
 PI = math.pi
@@ -20,12 +21,14 @@ def spec(request):
 
 
 def _feet(spec, q):
-    """Foot-site positions (n_legs, 3) with the base level at init_height and joints q."""
+    """Foot-site positions (n_legs, 3) with the base level at init_height and joints q
+    (passive joints coupled to them following, as in the simulator)."""
     mj = mujoco.MjModel.from_xml_path(str(spec.model_path))
     d = mujoco.MjData(mj)
     d.qpos[:7] = [0.0, 0.0, spec.init_height, 1.0, 0.0, 0.0, 0.0]
     for name, value in zip(spec.joint_names, q):
         d.qpos[mj.jnt_qposadr[mj.joint(name).id]] = value
+    JointCouplings(mj, spec.joint_names).apply(d.qpos, np.asarray(q, dtype=np.float64))
     mujoco.mj_kinematics(mj, d)
     return np.array([d.site_xpos[mj.site(s).id].copy() for s in spec.foot_sites])
 

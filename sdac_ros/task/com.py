@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from sim_bridge.couplings import JointCouplings
 from sim_bridge.state import RobotState
 
 __all__ = ['CenterOfMass']
@@ -24,8 +25,9 @@ _BALL_NQ = 4   # Pinocchio spherical joint: (qx, qy, qz, qw)
 class CenterOfMass:
     """Batched CoM of N robots, world frame, m.
 
-    `com(state)` uses a RobotState (base pose + actuated joints; joints that are not actuated,
-    e.g. passive springs, stay at the model's reference qpos0); `com.from_qpos(qpos)` uses
+    `com(state)` uses a RobotState (base pose + actuated joints; passive joints coupled to
+    them by a joint equality follow them, other joints that are not actuated, e.g. passive
+    springs, stay at the model's reference qpos0); `com.from_qpos(qpos)` uses
     full MuJoCo coordinates (exact for every joint). Both return (N, 3).
     """
 
@@ -47,6 +49,7 @@ class CenterOfMass:
         self._free_adr = int(mj.jnt_qposadr[free[0]])
         self._joint_adr = np.array([mj.jnt_qposadr[mj.joint(name).id]
                                     for name in spec.joint_names], dtype=np.intp)
+        self._couplings = JointCouplings(mj, spec.joint_names)
 
     def _qpos_permutation(self, mj: mujoco.MjModel, spec) -> np.ndarray:
         """Index array (nq_pin,) taking MuJoCo qpos to Pinocchio q, quaternions reordered."""
@@ -95,13 +98,14 @@ class CenterOfMass:
         return out
 
     def state_to_qpos(self, state: RobotState) -> np.ndarray:
-        """MuJoCo qpos (N, nq) from a RobotState; joints the state lacks stay at qpos0."""
+        """MuJoCo qpos (N, nq) from a RobotState; passive joints coupled to actuated ones
+        follow them (sim_bridge.couplings), other joints the state lacks stay at qpos0."""
         qpos = np.repeat(self._qpos0[None, :], state.num, axis=0)
         a = self._free_adr
         qpos[:, a:a + 3] = state.base_pos
         qpos[:, a + 3:a + 7] = state.base_quat
         qpos[:, self._joint_adr] = state.joint_pos
-        return qpos
+        return self._couplings.apply(qpos, state.joint_pos)
 
     def __call__(self, state: RobotState, out: np.ndarray | None = None) -> np.ndarray:
         """CoM of the robots in `state`, (N, 3) world frame, m."""

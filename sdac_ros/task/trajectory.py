@@ -82,9 +82,13 @@ class StrideGenerator:
 
 
 def posed_model(spec):
-    """(model, data, place, dofs) of the robot's MJCF: place(q) puts the base level at
-    init_height with actuated joints q and runs the kinematics; dofs: their velocity indices."""
+    """(model, data, place, jacobian) of the robot's MJCF: place(q) puts the base level at
+    init_height with actuated joints q (passive joints coupled to them, e.g. Cassie's tarsus,
+    follow: sim_bridge.couplings) and runs the kinematics; jacobian(jac) turns a full (r, nv)
+    Jacobian into the (r, n) one w.r.t. the actuated joints, couplings included."""
     import mujoco
+
+    from sim_bridge.couplings import JointCouplings
 
     mj = mujoco.MjModel.from_xml_path(str(spec.model_path))
     data = mujoco.MjData(mj)
@@ -92,14 +96,19 @@ def posed_model(spec):
     a = mj.jnt_qposadr[free]
     joint_ids = [mj.joint(name).id for name in spec.joint_names]
     qadr, dofs = mj.jnt_qposadr[joint_ids], mj.jnt_dofadr[joint_ids]
+    couplings = JointCouplings(mj, spec.joint_names)
 
     def place(q: np.ndarray) -> None:
         data.qpos[a:a + 7] = [0.0, 0.0, spec.init_height, 1.0, 0.0, 0.0, 0.0]
         data.qpos[qadr] = q
+        couplings.apply(data.qpos, q)
         mujoco.mj_kinematics(mj, data)
         mujoco.mj_comPos(mj, data)
 
-    return mj, data, place, dofs
+    def jacobian(jac: np.ndarray) -> np.ndarray:
+        return couplings.jacobian(jac, dofs)
+
+    return mj, data, place, jacobian
 
 
 def foot_ik(model, sid: int, goal: np.ndarray, q0: np.ndarray, lower: np.ndarray,
@@ -108,13 +117,13 @@ def foot_ik(model, sid: int, goal: np.ndarray, q0: np.ndarray, lower: np.ndarray
     """Joints q (n,) that put foot site `sid` at `goal` (world, m), from q0, inside the limits.
 
     Gauss-Newton on the site position, J the (3, n) world-frame Jacobian w.r.t. the actuated
-    joints: δq = pinv(J)·e (damping None) or damped least squares δq = Jᵀ(JJᵀ + μI)⁻¹·e
+    joints (passive joints coupled to them included): δq = pinv(J)·e (damping None) or damped least squares δq = Jᵀ(JJᵀ + μI)⁻¹·e
     (damping μ), clipped to [lower, upper], until ‖e‖ < tol or `iterations` steps.
     model: posed_model(spec).
     """
     import mujoco
 
-    mj, data, place, dofs = model
+    mj, data, place, jacobian = model
     jacp = np.zeros((3, mj.nv))
     q = np.array(q0, dtype=np.float64)
     for _ in range(iterations):
@@ -123,7 +132,7 @@ def foot_ik(model, sid: int, goal: np.ndarray, q0: np.ndarray, lower: np.ndarray
         if np.linalg.norm(err) < tol:
             break
         mujoco.mj_jacSite(mj, data, jacp, None, sid)
-        J = jacp[:, dofs]
+        J = jacobian(jacp)
         if damping is None:
             step = np.linalg.pinv(J) @ err
         else:
