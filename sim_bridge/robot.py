@@ -67,6 +67,11 @@ field (joint ranges, kd, torque limits, timestep) must still agree with the MJCF
 
     base: laikago.yaml
     kp: [200, 200, ...]              # the MJCF's actuators get kp 200 instead of 100
+
+A model may hold passive joints besides the actuated ones. Those tied to an actuated joint
+by a linear MJCF joint equality (a closed linkage such as cassie_coupled.xml's tarsus) are
+set from it wherever a pose is written (sim_bridge.couplings); they are never in the
+action or the observation.
 """
 from __future__ import annotations
 
