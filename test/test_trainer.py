@@ -301,7 +301,8 @@ def test_recipe_yaml_inherits_its_base_and_merges_sdac_and_task(tmp_path):
         TrainConfig.from_yaml(tmp_path / 'bad.yaml')
 
 
-@pytest.mark.parametrize('name', ['train.yaml', 'train_laikago.yaml', 'train_cassie.yaml'])
+@pytest.mark.parametrize('name', ['train.yaml', 'train_laikago.yaml', 'train_cassie.yaml',
+                                  'train_cassie_coupled.yaml'])
 def test_shipped_training_recipes_are_valid(name):
     from sdac_ros.task import TaskConfig
     from sdac_ros.training.trainer import build_sdac_config
