@@ -117,8 +117,9 @@ def foot_ik(model, sid: int, goal: np.ndarray, q0: np.ndarray, lower: np.ndarray
     """Joints q (n,) that put foot site `sid` at `goal` (world, m), from q0, inside the limits.
 
     Gauss-Newton on the site position, J the (3, n) world-frame Jacobian w.r.t. the actuated
-    joints (passive joints coupled to them included): δq = pinv(J)·e (damping None) or damped least squares δq = Jᵀ(JJᵀ + μI)⁻¹·e
-    (damping μ), clipped to [lower, upper], until ‖e‖ < tol or `iterations` steps.
+    joints (passive joints coupled to them included): δq = pinv(J)·e (damping None) or
+    damped least squares δq = Jᵀ(JJᵀ + μI)⁻¹·e (damping μ), clipped to [lower, upper],
+    until ‖e‖ < tol or `iterations` steps.
     model: posed_model(spec).
     """
     import mujoco

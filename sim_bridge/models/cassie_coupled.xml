@@ -19,7 +19,7 @@
   mass is kept (33.312 kg in total); each group's inertia is lumped about its centre of mass.
   In the standing pose the geometry is that of cassie.xml; away from it the tarsus no longer
   turns with the knee. The tarsus is not actuated and not in the action or observation:
-  sim_bridge.robot.joint_couplings reads the equality and sets the tarsus from the knee
+  sim_bridge.couplings.JointCouplings reads the equality and sets the tarsus from the knee
   wherever a pose is written (reset, reference IK, the CoM of a ROS state).
 
   Joint angles keep the robot's conventions (same zeros and signs); the right hip roll and hip
@@ -35,7 +35,8 @@
   torque, and the gearboxes (25, 25, 16, 16, 50) multiply both the PD output and its limit
   (4.5, 4.5, 12.2, 12.2, 0.9 N m): at the joint kp = gear Kp, kv = gear Kd and the torque
   limit = gear x motor limit. The numbers in this file are mirrored in
-  config/robots/cassie.yaml (checked at load).
+  config/robots/cassie.yaml, which config/robots/cassie_coupled.yaml inherits (checked at
+  load).
 -->
 <mujoco model="cassie_coupled">
   <compiler angle="radian" autolimits="true"/>
