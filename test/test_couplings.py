@@ -18,10 +18,9 @@ from sdac_ros.task.trajectory import posed_model, standing_feet
 from sim_bridge.couplings import JointCouplings
 from sim_bridge.robot import known_robots, load_robot
 from sim_bridge.simulator import Fleet
+from test_cassie_model import FORBIDDEN   # names of the public model ours never reuses
 
 A0, A1 = -1.18740, -0.98975      # tarsus = A0 + A1·knee (cassie_coupled.xml's polycoef)
-FORBIDDEN = ('Dynamic Robotics', 'cassie_pelvis', 'achilles', 'plantar', 'heel_spring',
-             'knee_spring', 'foot_crank', 'mesh')
 
 
 @pytest.fixture(scope='module')
