@@ -4,8 +4,10 @@ Not a speed benchmark: the two tables a trainer wants next to `sdac-eval`'s sing
 
 1. Speeds (deterministic actions, as `sdac-eval` runs them): for each fixed command
    v_x ∈ --commands (v_y = ω_z = 0), --num-robots robots run --steps control steps; the table
-   shows the mean base v_x over the last 60 % of the episode, and how many robots fell. An
-   RMS of 0.45 may be "slow at both ends" or "never backwards": this tells which.
+   shows the mean base v_x over the last 60 % of the episode while the robots stand (a fallen
+   robot is frozen with the velocity it fell at, which is not a walking speed), and how many
+   robots fell. An RMS of 0.45 may be "slow at both ends" or "never backwards": this tells
+   which.
 2. Falls under exploration (the policy's own σ, as the training fleet acts): --fleet robots
    with commands drawn from the robot's training ranges (the task's focus ranges off); the
    table shows the fall rate per v_x bin, and each fall's command, control step and the
@@ -59,22 +61,28 @@ def speeds(policy: Policy, commands: list[float], n: int, steps: int, seed: int,
         env.set_commands(cmd)
         obs = env.observe()
         start = int(0.4 * steps)                     # skip the start-up transient
-        v = np.zeros(env.num_envs)
+        v_sum = np.zeros(env.num_envs)
+        live_steps = np.zeros(env.num_envs)
         fell = np.zeros(env.num_envs, dtype=bool)
         for k in range(steps):
             res = env.step(policy.act(obs, deterministic=True))
             obs = res.obs
             fell |= res.info['fallen']
-            if k >= start:
-                v += env.last_state.base_lin_vel[:, 0] / (steps - start)
+            if k >= start:   # a fallen robot is frozen with its velocity at the fall: skip it
+                up = ~res.info['fallen']
+                v_sum[up] += env.last_state.base_lin_vel[up, 0]
+                live_steps[up] += 1
     finally:
         env.close()
-    print(f'speeds (deterministic, {n} robots per command, mean v_x over steps {start}-{steps}):')
+    print(f'speeds (deterministic, {n} robots per command, mean v_x over steps {start}-{steps} '
+          'while standing):')
     print('| v_x command (m/s) | mean v_x (m/s) | fell |')
     print('|---|---|---|')
     for i, c in enumerate(commands):
         s = slice(i * n, (i + 1) * n)
-        print(f'| {c:+.2f} | {v[s].mean():+.2f} | {int(fell[s].sum())} of {n} |')
+        total = live_steps[s].sum()
+        mean = f'{v_sum[s].sum() / total:+.2f}' if total else 'n/a (all fell)'
+        print(f'| {c:+.2f} | {mean} | {int(fell[s].sum())} of {n} |')
 
 
 def falls(policy: Policy, n: int, steps: int, seed: int, task_set: dict) -> None:
