@@ -42,6 +42,42 @@ def test_ship_writes_policy_and_card_then_eval_reads_it(run_dir, tmp_path, capsy
     assert 'RMS v_x' in out and 'cost rate contact_timing' in out and 'fall rate' in out
 
 
+def test_eval_sweeps_policies_and_seeds(run_dir, tmp_path, capsys):
+    """Several policies × several seeds: one row each, a summary per policy whose verdict is
+    the conjunction of its seeds' verdicts, and the same figures as one-seed runs."""
+    import json
+    ckpt = str(run_dir / 'checkpoint.safetensors')
+    out_json = tmp_path / 'sweep.json'
+    capsys.readouterr()
+    assert eval_main(['--robot', 'mini_cheetah', '--policy', ckpt, ckpt, '--seeds', '3,4',
+                      '--episodes', '2', '--steps', '20', '--json', str(out_json)]) == 0
+    out = capsys.readouterr().out
+    rows = [l for l in out.splitlines() if l.startswith(f'| {ckpt} |')]
+    assert len(rows) == 2 * 2 + 2                         # 2 policies × 2 seeds + 2 summaries
+    data = json.loads(out_json.read_text())
+    assert [d['seed'] for d in data] == [3, 4, 3, 4]
+    assert eval_main(['--robot', 'mini_cheetah', '--policy', ckpt, '--seed', '4',
+                      '--episodes', '2', '--steps', '20', '--json', str(tmp_path / 'one.json')]) == 0
+    one = json.loads((tmp_path / 'one.json').read_text())
+    assert one['rms_vx'] == data[1]['rms_vx'] == data[3]['rms_vx']
+    summary = [l for l in rows if '| all 2 |' in l][0]
+    verdict = 'yes' if data[0]['fall_rate'] == 0 and data[1]['fall_rate'] == 0 and \
+        data[0]['limits_met'] and data[1]['limits_met'] else 'no'
+    assert summary.rstrip().endswith(f'| {verdict} |')
+
+
+def test_eval_refuses_a_policy_of_another_robot_and_bad_seeds(run_dir, capsys):
+    ckpt = str(run_dir / 'checkpoint.safetensors')
+    capsys.readouterr()
+    assert eval_main(['--robot', 'laikago', '--policy', ckpt]) == 2
+    assert "trained on robot 'mini_cheetah'" in capsys.readouterr().err
+    assert eval_main(['--robot', 'mini_cheetah', '--policy', ckpt, '--seeds', '1,x']) == 2
+    assert '--seeds' in capsys.readouterr().err
+    assert eval_main(['--robot', 'mini_cheetah', '--policy', ckpt, '--seeds', '1,2',
+                      '--per-episode']) == 2
+    assert 'one policy and one seed' in capsys.readouterr().err
+
+
 def test_card_names_each_task_deviation():
     from sdac_ros.training.ship import _task_lines
     assert _task_lines({}) == []                            # the paper's task: nothing to name

@@ -2,7 +2,9 @@
 
 `sdac-eval --robot mini_cheetah [--policy PATH]` — 20 episodes of 500 steps, commands
 drawn from the robot's training ranges with a fixed seed. The same function is what
-`train_node` / the trainer run periodically.
+`train_node` / the trainer run periodically. `--seeds 12345,1,2,3` and several `--policy`
+files (a run's candidates) give one row per policy and seed, and per policy whether every
+seed kept every limit without a fall: the held-out check before shipping.
 """
 from __future__ import annotations
 
@@ -16,7 +18,7 @@ import numpy as np
 
 from sdac_ros.training.errors import cli_errors
 
-__all__ = ['EvalResult', 'evaluate', 'format_table', 'main']
+__all__ = ['EvalResult', 'evaluate', 'format_table', 'format_sweep', 'main']
 
 
 @dataclass
@@ -133,6 +135,43 @@ def format_episodes(res: EvalResult) -> str:
     return '\n'.join(lines)
 
 
+def format_sweep(groups: list[tuple[str, list[tuple[int, EvalResult]]]]) -> str:
+    """One row per policy and seed (groups: per policy its name and (seed, result) pairs)
+    and, for a policy with several seeds, a summary row: the mean RMS over its seeds and
+    whether every seed kept every limit without a fall."""
+    results = [res for _, runs in groups for _, res in runs]
+    if not results:
+        return ''
+    names = results[0].cost_names
+    lines = ['| policy | seed | RMS v_x | RMS ω_z | ' + ' | '.join(names)
+             + ' | fall rate | every limit, no fall |',
+             '|---|---|---|---|' + '---|' * len(names) + '---|---|']
+    for name, runs in groups:
+        for seed, res in runs:
+            rates = ' | '.join(f'{r:.4f}' for r in res.cost_rates)
+            lines.append(f'| {name} | {seed} | {res.rms_vx:.3f} | {res.rms_wz:.3f} | {rates} | '
+                         f'{res.fall_rate:.3f} | {"yes" if res.safe else "no"} |')
+        if len(runs) > 1:
+            rs = [res for _, res in runs]
+            lines.append(f'| {name} | all {len(rs)} | '
+                         f'{float(np.mean([r.rms_vx for r in rs])):.3f} (mean) | '
+                         f'{float(np.mean([r.rms_wz for r in rs])):.3f} (mean) | '
+                         + ' | '.join('' for _ in names)
+                         + f' | {max(r.fall_rate for r in rs):.3f} (max) | '
+                         f'{"yes" if all(r.safe for r in rs) else "no"} |')
+    return '\n'.join(lines)
+
+
+def _seed_list(text: str) -> list[int]:
+    try:
+        seeds = [int(s) for s in text.split(',') if s.strip()]
+    except ValueError:
+        raise ValueError(f'--seeds: expected comma-separated integers, got {text!r}') from None
+    if not seeds:
+        raise ValueError('--seeds: no seed given')
+    return seeds
+
+
 @cli_errors('sdac-eval')
 def main(argv: list[str] | None = None) -> int:
     from sdac_ros.agent import Policy
@@ -140,33 +179,62 @@ def main(argv: list[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog='sdac-eval', description=__doc__.splitlines()[0])
     p.add_argument('--robot', default='mini_cheetah')
-    p.add_argument('--policy', default=None,
-                   help='policy or checkpoint .safetensors (default: policies/<robot>.safetensors)')
+    p.add_argument('--policy', nargs='+', default=None,
+                   help='policy or checkpoint .safetensors, one or more (default: '
+                        'policies/<robot>.safetensors)')
     p.add_argument('--episodes', type=int, default=20)
     p.add_argument('--steps', type=int, default=500)
     p.add_argument('--seed', type=int, default=12345)
-    p.add_argument('--json', default=None, help='also write the result as JSON here')
+    p.add_argument('--seeds', default=None,
+                   help='comma-separated seeds, e.g. 12345,1,2,3 (replaces --seed): with '
+                        'several policies or seeds, one row per policy and seed and a '
+                        'summary per policy')
+    p.add_argument('--json', default=None, help='also write the result(s) as JSON here')
     p.add_argument('--per-episode', action='store_true',
-                   help='also print one row per episode (command, achieved velocity, error)')
+                   help='also print one row per episode (command, achieved velocity, error); '
+                        'one policy and one seed only')
     args = p.parse_args(argv)
     from sim_bridge.robot import load_robot
     spec = load_robot(args.robot)
-    path = Path(args.policy) if args.policy else policies_dir() / f'{spec.name}.safetensors'
-    if not path.is_file():
-        print(f'sdac-eval: no policy at {path}', file=sys.stderr)
+    seeds = _seed_list(args.seeds) if args.seeds is not None else [args.seed]
+    paths = ([Path(x) for x in args.policy] if args.policy
+             else [policies_dir() / f'{spec.name}.safetensors'])
+    for path in paths:
+        if not path.is_file():
+            print(f'sdac-eval: no policy at {path}', file=sys.stderr)
+            return 2
+    single = len(paths) == 1 and len(seeds) == 1
+    if args.per_episode and not single:
+        print('sdac-eval: --per-episode needs one policy and one seed', file=sys.stderr)
         return 2
-    policy = Policy.from_file(path)
-    task_overrides = policy.info.get('task', {})
-    res = evaluate(lambda o: policy.act(o, deterministic=True), robot=args.robot,
-                   episodes=args.episodes, steps=args.steps, seed=args.seed,
-                   task_overrides=task_overrides)
-    print(format_table(res, f'{spec.name}: {path}'))
-    if args.per_episode:
-        print()
-        print(format_episodes(res))
+    groups: list[tuple[str, list[tuple[int, EvalResult]]]] = []
+    for path in paths:
+        policy = Policy.from_file(path)
+        trained_on = policy.info.get('robot')
+        if trained_on is not None and trained_on != spec.name:
+            print(f'sdac-eval: {path} was trained on robot {trained_on!r}, not '
+                  f'{spec.name!r} (pass --robot {trained_on})', file=sys.stderr)
+            return 2
+        task_overrides = policy.info.get('task', {})
+        runs = [(seed, evaluate(lambda o: policy.act(o, deterministic=True), robot=args.robot,
+                                episodes=args.episodes, steps=args.steps, seed=seed,
+                                task_overrides=task_overrides)) for seed in seeds]
+        groups.append((str(path), runs))
+    if single:
+        res = groups[0][1][0][1]
+        print(format_table(res, f'{spec.name}: {paths[0]}'))
+        if args.per_episode:
+            print()
+            print(format_episodes(res))
+    else:
+        print(f'{spec.name}: {len(paths)} policies × seeds {seeds}')
+        print(format_sweep(groups))
     if args.json:
         import json
-        Path(args.json).write_text(json.dumps(res.to_dict(), indent=2))
+        out = (res.to_dict() if single else
+               [{'policy': name, 'seed': seed, **r.to_dict()}
+                for name, runs in groups for seed, r in runs])
+        Path(args.json).write_text(json.dumps(out, indent=2))
     return 0
 
 
