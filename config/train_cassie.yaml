@@ -16,11 +16,15 @@
 #   exactly, so the cost critics do not start from a replay full of falls;
 # - α = 0.5: the constraint on the upper half of the cost distribution (session 5: the
 #   risk-averse constraint kept Laikago inside its limits where α = 1 did not).
+# - three held-out confirmation seeds (confirm_seeds; session 19): a Cassie policy that is
+#   safe on two seeds still falls on others (session 18's 512-wide 288 k policy: 0.393 on
+#   the evaluation seed, falls on three held-out seeds), so best_policy must pass three.
 base: train.yaml
 robot: cassie
 run_dir: runs/cassie
 total_steps: 6000000
 eval_every: 24000
+confirm_seeds: [12346, 12347, 12348]
 sdac:
   init_log_std: -4.5
   log_std_max: -4.0

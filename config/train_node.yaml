@@ -20,6 +20,7 @@
     eval_episodes: 20
     keep_candidates: 5           # policies of the 5 best safe evaluations in run_dir/candidates
     keep_best_checkpoint: true   # full checkpoint at each new best policy -> run_dir/best_checkpoint.safetensors
+    confirm_seeds: [12346]       # local: held-out seeds a new best policy must also pass
     checkpoint_every: 1          # local: episode rounds; topic: updates between checkpoints
     resume: true                 # continue from run_dir/checkpoint.safetensors if present
     init_from: ''                # warm start from another run's checkpoint ('' = scratch)

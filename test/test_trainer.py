@@ -188,6 +188,53 @@ def test_best_policy_must_also_pass_a_held_out_seed(tmp_path, monkeypatch):
     trainer.close()
 
 
+def test_best_policy_must_pass_every_confirm_seed(tmp_path, monkeypatch):
+    """confirm_seeds = [7, 8, 9]: a candidate is saved only when all three held-out seeds keep
+    every limit without a fall; the score is the mean RMS over its four seeds, and eval.csv
+    records the confirmations' mean RMS and worst fall rate."""
+    from sdac_ros.training import evaluate as ev
+    from sdac_ros.training import trainer as tr
+
+    def fake(rms, fall, limits=True):
+        return ev.EvalResult(episodes=2, steps=50, mean_return=-1.0, rms_vx=rms, rms_wz=0.1,
+                             cost_rates=[0.0, 0.0, 0.1 if limits else 0.5],
+                             cost_limits=[0.025, 0.025, 0.4],
+                             cost_names=['tilt', 'com_height', 'contact_timing'],
+                             fall_rate=fall)
+
+    plan = iter([
+        (tr.EVAL_SEED, fake(0.4, 0.0)), (7, fake(0.5, 0.0)), (8, fake(0.5, 0.05)),
+        (9, fake(0.5, 0.0)),                                  # one held-out fall: not saved
+        (tr.EVAL_SEED, fake(0.4, 0.0)), (7, fake(0.5, 0.0)), (8, fake(0.6, 0.0)),
+        (9, fake(0.5, 0.0, limits=False)),                    # a broken limit: not saved
+        (tr.EVAL_SEED, fake(0.4, 0.0)), (7, fake(0.5, 0.0)), (8, fake(0.6, 0.0)),
+        (9, fake(0.7, 0.0)),                                  # saved, score 0.55
+    ])
+
+    def evaluate(act, robot, episodes, seed, task_overrides, num_threads):
+        want, res = next(plan)
+        assert seed == want
+        return res
+
+    monkeypatch.setattr(ev, 'evaluate', evaluate)
+    trainer = Trainer(tiny(tmp_path / 'c', 0, resume=False, confirm_seeds=[7, 8, 9]))
+    saved = [bool(trainer.run_evaluation().get('saved_best')) for _ in range(3)]
+    assert saved == [False, False, True]
+    assert trainer.best_rms_vx() == pytest.approx(0.55)
+    with open(tmp_path / 'c' / 'eval.csv') as f:
+        rows = list(csv.DictReader(f))
+    assert [float(r['confirm_rms_vx']) for r in rows] == pytest.approx([0.5, 0.5333333, 0.6])
+    assert [r['confirm_fall_rate'] for r in rows] == ['0.05', '0.0', '0.0']
+    assert [r['confirm_limits_met'] for r in rows] == ['True', 'False', 'True']
+    trainer.close()
+
+
+@pytest.mark.parametrize('seeds', [[], [12345], [7, 7], [True], ['7'], 7])
+def test_confirm_seeds_are_checked(tmp_path, seeds):
+    with pytest.raises(ValueError, match='confirm_seeds'):
+        tiny(tmp_path / 'x', 0, confirm_seeds=seeds)
+
+
 def test_candidates_keep_the_k_best_safe_evaluations(tmp_path, monkeypatch):
     """keep_candidates = 2: the policies of the two lowest-RMS safe evaluations stay in
     candidates/ (named by step, RMS in their info); unsafe ones are never kept."""

@@ -60,6 +60,8 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
                         'run_dir/candidates (0 = none)', (0, 1000)),
     'keep_best_checkpoint': ('local: write run_dir/best_checkpoint.safetensors (the full '
                              'checkpoint) whenever best_policy is replaced', None),
+    'confirm_seeds': ('local: held-out evaluation seeds a new best policy must also pass '
+                      'within every limit without a fall (integer array)', None),
     'checkpoint_every': ('local: episode rounds between checkpoints; topic: updates between '
                          'checkpoints', (1, 1000000)),
     'resume': ('continue from run_dir/checkpoint.safetensors when it exists', None),

@@ -10,7 +10,10 @@ from typing import Any
 
 import yaml
 
-__all__ = ['TrainConfig', 'log_std_cap']
+__all__ = ['TrainConfig', 'log_std_cap', 'EVAL_SEED']
+
+#: seed of the periodic evaluation (the seed `sdac-eval` uses by default)
+EVAL_SEED = 12345
 
 
 @dataclass
@@ -52,6 +55,14 @@ class TrainConfig:
     replay, trainer state; ~110 MB with the default replay) at that evaluation as
     run_dir/best_checkpoint.safetensors, atomically, so a run can be branched from its best
     point (`--init-from run_dir/best_checkpoint.safetensors`) after it has moved on."""
+    confirm_seeds: list[int] = field(default_factory=lambda: [12346])
+    """Held-out evaluation seeds a best-policy candidate must also pass: an evaluation
+    within every limit without a fall on the evaluation seed (12345) that beats the saved
+    best is run on each of these seeds too, and saved as best_policy.safetensors only if
+    every one of them keeps every limit without a fall; its score is the mean RMS v_x over
+    all of its seeds. Each seed costs one more evaluation per candidate (about 5 s of 20
+    Cassie episodes here). Keep them apart from the seeds a card reports as held-out
+    (1, 2, 3), or those stop being held out."""
     checkpoint_every: int = 1
     """Write the checkpoint every this many episode rounds (checkpoints are taken at
     episode boundaries, where the fleet's state is fully given by the seed)."""
@@ -102,6 +113,16 @@ class TrainConfig:
         if self.critic_warmup_updates < 0:
             raise ValueError(f'critic_warmup_updates must be >= 0, got '
                              f'{self.critic_warmup_updates}')
+        seeds = list(self.confirm_seeds) if isinstance(self.confirm_seeds, (list, tuple)) \
+            else None
+        if not seeds or any(isinstance(s, bool) or not isinstance(s, int) or s < 0
+                            for s in seeds):
+            raise ValueError(f'confirm_seeds must be a non-empty list of integers >= 0, got '
+                             f'{self.confirm_seeds!r}')
+        if len(set(seeds)) != len(seeds) or EVAL_SEED in seeds:
+            raise ValueError(f'confirm_seeds must be distinct and differ from the evaluation '
+                             f'seed {EVAL_SEED}, got {seeds}')
+        self.confirm_seeds = [int(s) for s in seeds]
         self.log_std_max_schedule = _step_schedule(self.log_std_max_schedule,
                                                    'log_std_max_schedule')
         if self.collector not in ('local', 'topic'):

@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 from sdac_ros.agent import checkpoint
-from sdac_ros.training.config import TrainConfig, log_std_cap
+from sdac_ros.training.config import EVAL_SEED, TrainConfig, log_std_cap
 
 __all__ = ['RunDirInUse', 'Trainer', 'build_sdac_config']
 
@@ -32,8 +32,7 @@ log = logging.getLogger('sdac_ros.training')
 
 CHECKPOINT = 'checkpoint.safetensors'
 BEST_CHECKPOINT = 'best_checkpoint.safetensors'   # the full checkpoint at the best policy
-EVAL_SEED = 12345       # the periodic evaluation (the seed `sdac-eval` uses by default)
-CONFIRM_SEED = 12346    # held-out episodes a best-policy candidate must also pass
+CONFIRM_SEED = 12346    # default of TrainConfig.confirm_seeds (held-out candidate check)
 
 
 LOCK = '.lock'           # in the run folder: flock-ed by the trainer using the folder
@@ -466,13 +465,14 @@ class Trainer:
         if res.safe and res.rms_vx < self.best_rms_vx():
             # A candidate for best_policy (what `sdac-ship --best` ships). Picking the
             # minimum of many noisy evaluations on one seed selects for luck, so it must
-            # also keep every limit without a fall on a held-out seed, and it is scored by
-            # the mean RMS of both.
-            check = self._evaluate(CONFIRM_SEED)
-            score = 0.5 * (res.rms_vx + check.rms_vx)
-            d.update(confirm_rms_vx=check.rms_vx, confirm_limits_met=check.limits_met,
-                     confirm_fall_rate=check.fall_rate)
-            if check.safe and score < self.best_rms_vx():
+            # also keep every limit without a fall on every held-out seed of
+            # `confirm_seeds`, and it is scored by the mean RMS over all of its seeds.
+            checks = [self._evaluate(s) for s in self.cfg.confirm_seeds]
+            score = float(np.mean([res.rms_vx] + [c.rms_vx for c in checks]))
+            d.update(confirm_rms_vx=float(np.mean([c.rms_vx for c in checks])),
+                     confirm_limits_met=all(c.limits_met for c in checks),
+                     confirm_fall_rate=max(c.fall_rate for c in checks))
+            if all(c.safe for c in checks) and score < self.best_rms_vx():
                 self._save_policy(self.run_dir / 'best_policy.safetensors')
                 d.update(saved_best=True, best_score=score)
                 self._best_checkpoint_due = self.cfg.keep_best_checkpoint
