@@ -51,7 +51,9 @@ def _task(policy: Policy, steps: int, task_set: dict, **over) -> TaskConfig:
 
 
 def speeds(policy: Policy, commands: list[float], n: int, steps: int, seed: int,
-           task_set: dict) -> None:
+           task_set: dict) -> list[tuple[float, float | None, int]]:
+    """Prints the speed table; returns its rows (command, mean v_x of the standing robots or
+    None when all fell, robots fallen)."""
     cfg = _task(policy, steps, task_set, resample_commands=False)
     env = LocomotionEnv(policy.info['robot'], num_envs=n * len(commands), config=cfg, seed=seed)
     try:
@@ -78,11 +80,15 @@ def speeds(policy: Policy, commands: list[float], n: int, steps: int, seed: int,
           'while standing):')
     print('| v_x command (m/s) | mean v_x (m/s) | fell |')
     print('|---|---|---|')
+    rows = []
     for i, c in enumerate(commands):
         s = slice(i * n, (i + 1) * n)
         total = live_steps[s].sum()
-        mean = f'{v_sum[s].sum() / total:+.2f}' if total else 'n/a (all fell)'
-        print(f'| {c:+.2f} | {mean} | {int(fell[s].sum())} of {n} |')
+        mean = float(v_sum[s].sum() / total) if total else None
+        rows.append((float(c), mean, int(fell[s].sum())))
+        shown = f'{mean:+.2f}' if mean is not None else 'n/a (all fell)'
+        print(f'| {c:+.2f} | {shown} | {int(fell[s].sum())} of {n} |')
+    return rows
 
 
 def falls(policy: Policy, n: int, steps: int, seed: int, task_set: dict) -> None:
