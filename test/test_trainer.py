@@ -409,6 +409,9 @@ def test_warm_start_from_a_policy_file_with_critic_warmup(tmp_path, caplog):
         ft = Trainer(cfg)
     assert 'mirror' in caplog.text
     assert ft.steps == 0 and ft.updates == 0 and len(ft.agent.replay) == 0
+    # the trained actor acts from the first step: no uniform random start
+    assert ft.sdac_cfg.random_start_steps == 0 == ft.agent.cfg.random_start_steps
+    assert source.sdac_cfg.random_start_steps == TINY_SDAC['random_start_steps']
     theta0 = actor_params(source)
     torch.testing.assert_close(actor_params(ft), theta0)
     obs = np.random.default_rng(0).standard_normal((3, ft.agent.obs_dim)).astype(np.float32)
@@ -438,6 +441,22 @@ def test_warm_start_from_a_policy_file_with_critic_warmup(tmp_path, caplog):
     wide.sdac['actor_hidden'] = (32, 32)
     with pytest.raises(ValueError, match='does not match'):
         Trainer(wide)
+
+
+def test_a_resumed_run_steps_at_its_checkpoint_rate(tmp_path):
+    """Resuming keeps the checkpoint's SDAC settings for the training loop too: a changed
+    update_every in the config is ignored (with a warning), not half applied."""
+    first = Trainer(tiny(tmp_path / 'r', 2 * 4 * 50, resume=False))
+    run(first)
+    cfg = tiny(tmp_path / 'r', 4 * 4 * 50)
+    cfg.sdac['update_every'] = 50
+    resumed = Trainer(cfg)
+    assert resumed.sdac_cfg.update_every == TINY_SDAC['update_every'] == \
+        resumed.agent.cfg.update_every
+    before = resumed.updates
+    run(resumed)
+    # 400 more steps at one update per 100 steps (not per 50)
+    assert resumed.updates - before == (4 * 4 * 50 - 2 * 4 * 50) // TINY_SDAC['update_every']
 
 
 def test_a_second_process_cannot_train_in_a_busy_run_dir(tmp_path):

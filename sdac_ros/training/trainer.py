@@ -10,6 +10,7 @@ normaliser, replay and RNG states.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import logging
 import math
@@ -222,9 +223,17 @@ class Trainer:
             self._restore_trainer_state(meta['trainer'])
             log.info('resumed from %s at %d steps', ckpt, self.steps)
             self._warn_ignored_settings(self.agent.cfg)
+            # the checkpoint's settings drive the loop too (update rate, random start, ...)
+            self.sdac_cfg = self.agent.cfg
         elif cfg.init_from:
             self._init_from(Path(cfg.init_from), obs_dim, act_dim, num_costs, streams)
         else:
+            if cfg.init_policy and self.sdac_cfg.random_start_steps:
+                # a trained actor acts from the first step: uniform random actions would only
+                # topple the fleet and fill the fresh critics' replay with falls
+                log.info('init_policy: random_start_steps %d -> 0',
+                         self.sdac_cfg.random_start_steps)
+                self.sdac_cfg = dataclasses.replace(self.sdac_cfg, random_start_steps=0)
             self.agent = SDAC(obs_dim, act_dim, num_costs, self.sdac_cfg, num_streams=streams,
                               device=cfg.device)
             if cfg.init_policy:
