@@ -6,6 +6,7 @@ import pytest
 import torch
 
 from sdac_ros.training import TrainConfig, Trainer, format_progress
+from sdac_ros.training.config import CONFIRM_SEED
 
 TINY_SDAC = {'random_start_steps': 200, 'update_every': 100, 'batch_size': 200,
              'latest_steps': 100, 'segment_length': 25, 'actor_hidden': (16, 16),
@@ -165,10 +166,10 @@ def test_best_policy_must_also_pass_a_held_out_seed(tmp_path, monkeypatch):
                              fall_rate=fall)
 
     plan = iter([                      # (seed, rms, fall rate) per call, in order
-        (tr.EVAL_SEED, 0.5, 0.0), (tr.CONFIRM_SEED, 0.6, 0.0),   # saved, score 0.55
-        (tr.EVAL_SEED, 0.3, 0.0), (tr.CONFIRM_SEED, 0.4, 0.1),   # held-out falls: not saved
-        (tr.EVAL_SEED, 0.5, 0.0), (tr.CONFIRM_SEED, 0.7, 0.0),   # score 0.6 > 0.55: not saved
-        (tr.EVAL_SEED, 0.45, 0.0), (tr.CONFIRM_SEED, 0.5, 0.0),  # score 0.475: saved
+        (tr.EVAL_SEED, 0.5, 0.0), (CONFIRM_SEED, 0.6, 0.0),   # saved, score 0.55
+        (tr.EVAL_SEED, 0.3, 0.0), (CONFIRM_SEED, 0.4, 0.1),   # held-out falls: not saved
+        (tr.EVAL_SEED, 0.5, 0.0), (CONFIRM_SEED, 0.7, 0.0),   # score 0.6 > 0.55: not saved
+        (tr.EVAL_SEED, 0.45, 0.0), (CONFIRM_SEED, 0.5, 0.0),  # score 0.475: saved
     ])
 
     def evaluate(act, robot, episodes, seed, task_overrides, num_threads):

@@ -10,10 +10,12 @@ from typing import Any
 
 import yaml
 
-__all__ = ['TrainConfig', 'log_std_cap', 'EVAL_SEED']
+__all__ = ['TrainConfig', 'log_std_cap', 'EVAL_SEED', 'CONFIRM_SEED']
 
 #: seed of the periodic evaluation (the seed `sdac-eval` uses by default)
 EVAL_SEED = 12345
+#: default held-out seed a best-policy candidate must also pass (`confirm_seeds`)
+CONFIRM_SEED = 12346
 
 
 @dataclass
@@ -55,9 +57,9 @@ class TrainConfig:
     replay, trainer state; ~110 MB with the default replay) at that evaluation as
     run_dir/best_checkpoint.safetensors, atomically, so a run can be branched from its best
     point (`--init-from run_dir/best_checkpoint.safetensors`) after it has moved on."""
-    confirm_seeds: list[int] = field(default_factory=lambda: [12346])
+    confirm_seeds: list[int] = field(default_factory=lambda: [CONFIRM_SEED])
     """Held-out evaluation seeds a best-policy candidate must also pass: an evaluation
-    within every limit without a fall on the evaluation seed (12345) that beats the saved
+    within every limit without a fall on the evaluation seed (EVAL_SEED) that beats the saved
     best is run on each of these seeds too, and saved as best_policy.safetensors only if
     every one of them keeps every limit without a fall; its score is the mean RMS v_x over
     all of its seeds. Each seed costs one more evaluation per candidate (about 5 s of 20

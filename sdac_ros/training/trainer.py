@@ -33,7 +33,6 @@ log = logging.getLogger('sdac_ros.training')
 
 CHECKPOINT = 'checkpoint.safetensors'
 BEST_CHECKPOINT = 'best_checkpoint.safetensors'   # the full checkpoint at the best policy
-CONFIRM_SEED = 12346    # default of TrainConfig.confirm_seeds (held-out candidate check)
 
 
 LOCK = '.lock'           # in the run folder: flock-ed by the trainer using the folder
