@@ -173,3 +173,21 @@ def test_train_num_threads_flag_reaches_the_config(tmp_path, capsys):
     assert train_main(['--num-threads', '0', '--run-dir', str(tmp_path / 'r')]) == 2
     assert 'num_threads must be >= 1, got 0' in capsys.readouterr().err
     assert not (tmp_path / 'r').exists()
+
+
+def test_card_status_names_held_out_seeds_that_fall():
+    """The status line judges the walking targets on the evaluation seed and says whether
+    the held-out seeds keep every limit without a fall."""
+    from sdac_ros.training.evaluate import EvalResult
+    from sdac_ros.training.ship import _status
+
+    def res(rms, fall):
+        return EvalResult(episodes=2, steps=50, mean_return=-1.0, rms_vx=rms, rms_wz=0.1,
+                          cost_rates=[0.0, 0.0, 0.1], cost_limits=[0.025, 0.025, 0.4],
+                          cost_names=['tilt', 'com_height', 'contact_timing'], fall_rate=fall)
+
+    good = _status(res(0.2, 0.0), [(1, res(0.22, 0.0)), (2, res(0.3, 0.0))])
+    assert good.startswith('meets') and 'all 2 held-out seeds' in good
+    mixed = _status(res(0.2, 0.0), [(1, res(0.22, 0.0)), (2, res(0.2, 0.05))])
+    assert mixed.startswith('meets') and 'held-out seed(s) 2 it falls' in mixed
+    assert _status(res(0.4, 0.0), []).startswith('INTERIM')

@@ -64,24 +64,45 @@ def _schedule_lines(schedule: dict) -> list[str]:
 HELDOUT_SEEDS = (1, 2, 3)
 
 
-def _heldout_table(act, name: str, task: dict, episodes: int, seeds) -> list[str]:
-    """Card lines: the same evaluation on other seeds (the trainer picks checkpoints on
-    seed 12345, so the headline table alone can flatter a lucky checkpoint)."""
+def _heldout_results(act, name: str, task: dict, episodes: int, seeds) -> list:
+    """(seed, EvalResult) for each held-out seed: the same evaluation on other seeds."""
     from sdac_ros.training.evaluate import evaluate
-    if not seeds:
+    return [(s, evaluate(act, robot=name, episodes=episodes, seed=s, task_overrides=task))
+            for s in seeds]
+
+
+def _heldout_table(name: str, results: list) -> list[str]:
+    """Card lines: the held-out seeds' table (the trainer picks checkpoints on seed 12345, so
+    the headline table alone can flatter a lucky checkpoint)."""
+    if not results:
         return []
-    rows, names = [], None
-    for s in seeds:
-        r = evaluate(act, robot=name, episodes=episodes, seed=s, task_overrides=task)
-        names = r.cost_names
-        rows.append(f'| {s} | {r.rms_vx:.3f} | {r.rms_wz:.3f} | '
-                    + ' | '.join(f'{c:.4f}' for c in r.cost_rates)
-                    + f' | {r.fall_rate:.3f} | {"yes" if r.safe else "no"} |')
+    names = results[0][1].cost_names
+    rows = [f'| {s} | {r.rms_vx:.3f} | {r.rms_wz:.3f} | '
+            + ' | '.join(f'{c:.4f}' for c in r.cost_rates)
+            + f' | {r.fall_rate:.3f} | {"yes" if r.safe else "no"} |' for s, r in results]
     return ['## Held-out evaluation seeds', '',
             f'The same evaluation on other seeds (`sdac-eval --robot {name} --seed S`); '
             'the trainer picks checkpoints on seed 12345.', '',
             '| seed | RMS v_x | RMS ω_z | ' + ' | '.join(names) + ' | fall rate | every limit, no fall |',
             '|---|---|---|' + '---|' * len(names) + '---|---|', *rows, '']
+
+
+def _status(res, heldout: list) -> str:
+    """The card's status line: the walking targets on the evaluation seed, and whether the
+    held-out seeds keep every limit without a fall."""
+    walks = res.safe and res.rms_vx < 0.25
+    unsafe = [s for s, r in heldout if not r.safe]
+    if walks:
+        status = 'meets the walking targets (every limit, no fall, RMS v_x < 0.25 m/s)'
+    else:
+        status = ('INTERIM: does not meet the walking targets (every limit, no fall, '
+                  'RMS v_x < 0.25 m/s); see the table')
+    if unsafe:
+        status += ('; on held-out seed(s) ' + ', '.join(str(s) for s in unsafe)
+                   + ' it falls or breaks a limit')
+    elif heldout:
+        status += f'; every limit without a fall on all {len(heldout)} held-out seeds'
+    return status
 
 
 def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
@@ -129,10 +150,9 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
     res = evaluate(lambda o: policy.act(o, deterministic=True), robot=name, episodes=episodes,
                    seed=seed, task_overrides=info['task'])
     table = format_table(res)
-    walks = res.safe and res.rms_vx < 0.25
-    status = ('meets the walking targets (every limit, no fall, RMS v_x < 0.25 m/s)' if walks
-              else 'INTERIM: does not meet the walking targets (every limit, no fall, '
-                   'RMS v_x < 0.25 m/s); see the table')
+    heldout = _heldout_results(lambda o: policy.act(o, deterministic=True), name, info['task'],
+                               episodes, heldout_seeds or ())
+    status = _status(res, heldout)
     card = [f'# {name} — SDAC policy', '', f'**Status:** {status}', '',
             f'- file: `{path.name}` (actor + observation normaliser, safetensors)',
             _robot_line(name),
@@ -150,8 +170,7 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
             f'- shipped: {info["shipped"]}', '',
             f'## Evaluation (`sdac-eval --robot {name}`: {episodes} episodes × 500 steps, '
             f'seed {seed})', '', table, '',
-            *_heldout_table(lambda o: policy.act(o, deterministic=True), name, info['task'],
-                            episodes, heldout_seeds)]
+            *_heldout_table(name, heldout)]
     (out_dir / f'{name}.md').write_text('\n'.join(card))
     print('\n'.join(card))
     return path
