@@ -18,7 +18,7 @@ import numpy as np
 
 from sdac_ros.training.errors import cli_errors
 
-__all__ = ['EvalResult', 'evaluate', 'format_table', 'format_sweep', 'main']
+__all__ = ['EvalResult', 'evaluate', 'format_table', 'format_sweep', 'result_cells', 'main']
 
 
 @dataclass
@@ -135,6 +135,15 @@ def format_episodes(res: EvalResult) -> str:
     return '\n'.join(lines)
 
 
+def result_cells(res: EvalResult) -> str:
+    """One result's cells of a per-seed table row: RMS v_x, RMS ω_z, each cost rate, the fall
+    rate and whether every limit held without a fall (`format_sweep`, the cards' held-out
+    table)."""
+    return (f'{res.rms_vx:.3f} | {res.rms_wz:.3f} | '
+            + ' | '.join(f'{r:.4f}' for r in res.cost_rates)
+            + f' | {res.fall_rate:.3f} | {"yes" if res.safe else "no"}')
+
+
 def format_sweep(groups: list[tuple[str, list[tuple[int, EvalResult]]]]) -> str:
     """One row per policy and seed (groups: per policy its name and (seed, result) pairs)
     and, for a policy with several seeds, a summary row: the mean RMS over its seeds and
@@ -148,9 +157,7 @@ def format_sweep(groups: list[tuple[str, list[tuple[int, EvalResult]]]]) -> str:
              '|---|---|---|---|' + '---|' * len(names) + '---|---|']
     for name, runs in groups:
         for seed, res in runs:
-            rates = ' | '.join(f'{r:.4f}' for r in res.cost_rates)
-            lines.append(f'| {name} | {seed} | {res.rms_vx:.3f} | {res.rms_wz:.3f} | {rates} | '
-                         f'{res.fall_rate:.3f} | {"yes" if res.safe else "no"} |')
+            lines.append(f'| {name} | {seed} | {result_cells(res)} |')
         if len(runs) > 1:
             rs = [res for _, res in runs]
             lines.append(f'| {name} | all {len(rs)} | '

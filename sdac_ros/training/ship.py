@@ -76,10 +76,9 @@ def _heldout_table(name: str, results: list) -> list[str]:
     the headline table alone can flatter a lucky checkpoint)."""
     if not results:
         return []
+    from sdac_ros.training.evaluate import result_cells
     names = results[0][1].cost_names
-    rows = [f'| {s} | {r.rms_vx:.3f} | {r.rms_wz:.3f} | '
-            + ' | '.join(f'{c:.4f}' for c in r.cost_rates)
-            + f' | {r.fall_rate:.3f} | {"yes" if r.safe else "no"} |' for s, r in results]
+    rows = [f'| {s} | {result_cells(r)} |' for s, r in results]
     return ['## Held-out evaluation seeds', '',
             f'The same evaluation on other seeds (`sdac-eval --robot {name} --seed S`); '
             'the trainer picks checkpoints on seed 12345.', '',
