@@ -47,3 +47,22 @@ def test_disabled_is_identity_and_state_round_trip():
         norm.update(np.zeros((3, 5)))
     with pytest.raises(ValueError, match='shape'):
         RunningNormalizer(3).load_state_tensors(norm.state_tensors('n.'), 'n.')
+
+
+def test_min_std_floors_barely_varying_features():
+    """A feature with std 0.006 is divided by the floor (0.05), not by 0.006; a feature that
+    varies more than the floor keeps its own std; 0 (the default) floors nothing."""
+    rng = np.random.default_rng(0)
+    x = np.column_stack([rng.normal(0.0, 0.006, 5000), rng.normal(0.0, 2.0, 5000)])
+    plain, floored = RunningNormalizer(2), RunningNormalizer(2, min_std=0.05)
+    plain.update(x)
+    floored.update(x)
+    assert plain.std[0] == pytest.approx(0.006, rel=0.05)
+    assert floored.std[0] == 0.05
+    assert floored.std[1] == pytest.approx(plain.std[1])
+    dev = torch.tensor([[plain.mean[0] + 0.06, plain.mean[1]]], dtype=torch.float64)
+    assert float(plain.normalize(dev)[0, 0]) == 10.0                 # clipped
+    assert float(floored.normalize(dev)[0, 0]) == pytest.approx(1.2, rel=1e-3)
+    for bad in (-0.1, float('nan'), float('inf')):
+        with pytest.raises(ValueError, match='min_std'):
+            RunningNormalizer(1, min_std=bad)

@@ -152,3 +152,23 @@ def test_policy_export_bytes_and_file(tmp_path):
     agent.save(tmp_path / 'agent.st')
     from_agent = Policy.from_file(tmp_path / 'agent.st')
     np.testing.assert_array_equal(from_agent.act(obs), policy.act(obs))
+
+
+def test_policy_export_keeps_the_normaliser_floor(tmp_path):
+    """obs_norm_min_std reaches the policy file both ways (export_policy and a policy read
+    from an agent checkpoint), and an --init-policy warm start keeps it."""
+    agent = SDAC(OBS, ACT, K, config(random_start_steps=0, obs_norm_min_std=1.0),
+                 num_streams=STREAMS)
+    run(agent, 40, seed=0)
+    assert (agent.normalizer.std >= 1.0).all() and (agent.normalizer.std == 1.0).any()
+    exported = agent.export_policy()['obs_norm.std'].numpy()
+    np.testing.assert_allclose(exported, agent.normalizer.std, rtol=1e-6)
+    agent.save(tmp_path / 'agent.st')
+    from_agent = Policy.from_file(tmp_path / 'agent.st')
+    obs = np.random.default_rng(4).normal(size=(5, OBS))
+    np.testing.assert_allclose(from_agent.act(obs), agent.act(obs, deterministic=True)[0],
+                               rtol=1e-6, atol=1e-6)
+    warm = SDAC(OBS, ACT, K, config(random_start_steps=0, obs_norm_min_std=1.0),
+                num_streams=STREAMS)
+    warm.load_policy(agent.export_policy())
+    np.testing.assert_allclose(warm.normalizer.std, agent.normalizer.std, rtol=1e-6)

@@ -161,6 +161,12 @@ class SDACConfig:
     """Clip of normalised observations."""
     obs_norm_freeze_after: int | None = 1_000_000
     """Stop updating the normaliser after this many samples (None = never)."""
+    obs_norm_min_std: float = 0.0
+    """Floor on the normaliser's per-feature std, in the features' own units (rad, rad/s,
+    m/s; 0 = none, as in the public code). Features that barely vary under small exploration
+    noise (Cassie's hip roll angle: 0.006 rad) are otherwise scaled up ~100×, and a deviation
+    of a few degrees clips the network's input at ±obs_clip. legged_gym's normaliser adds
+    0.01 to the std for the same reason."""
 
     # --- runtime --------------------------------------------------------------------------
     device: str = 'auto'
@@ -266,6 +272,8 @@ class SDACConfig:
         need(self.random_start_steps >= 0,
              f'random_start_steps must be >= 0, got {self.random_start_steps}')
         need(self.obs_clip > 0, f'obs_clip must be > 0, got {self.obs_clip}')
+        need(math.isfinite(self.obs_norm_min_std) and self.obs_norm_min_std >= 0.0,
+             f'obs_norm_min_std must be finite and >= 0, got {self.obs_norm_min_std}')
         need(self.obs_norm_freeze_after is None or self.obs_norm_freeze_after >= 1,
              f'obs_norm_freeze_after must be None or >= 1, got {self.obs_norm_freeze_after}')
         need(self.torch_threads is None or self.torch_threads >= 1,

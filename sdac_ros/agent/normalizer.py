@@ -1,6 +1,8 @@
 """Running observation normaliser (batched Welford / Chan's parallel update), float64 state."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 
@@ -8,7 +10,8 @@ __all__ = ['RunningNormalizer']
 
 
 class RunningNormalizer:
-    """x_n = clip((x − mean)/sqrt(var + eps), ±clip), with running mean/var over all samples.
+    """x_n = clip((x − mean)/σ, ±clip), σ = max(sqrt(var + eps), min_std), with running
+    mean/var over all samples.
 
     Args:
         dim: feature dimension D.
@@ -16,15 +19,22 @@ class RunningNormalizer:
         freeze_after: stop updating after this many samples (None: never).
         enabled: False → identity (still validates shapes).
         eps: added to the variance.
+        min_std: floor on σ, in the features' own units (0 = none). A feature that barely
+            varies in training (Cassie's hip roll angle: std 0.006 rad) would otherwise be
+            scaled up ~100×, so a small deviation of it saturates the network's input.
     """
 
     def __init__(self, dim: int, clip: float = 10.0, freeze_after: int | None = None,
-                 enabled: bool = True, eps: float = 1e-8) -> None:
+                 enabled: bool = True, eps: float = 1e-8,
+                 min_std: float = 0.0) -> None:
+        if not (math.isfinite(min_std) and min_std >= 0.0):
+            raise ValueError(f'min_std must be finite and >= 0, got {min_std!r}')
         self.dim = int(dim)
         self.clip = float(clip)
         self.freeze_after = freeze_after
         self.enabled = bool(enabled)
         self.eps = float(eps)
+        self.min_std = float(min_std)
         self.count = 0
         self.mean = np.zeros(self.dim)       # (D,) running mean
         self.m2 = np.zeros(self.dim)         # (D,) sum of squared deviations
@@ -42,7 +52,7 @@ class RunningNormalizer:
 
     @property
     def std(self) -> np.ndarray:
-        return np.sqrt(self.var + self.eps)
+        return np.maximum(np.sqrt(self.var + self.eps), self.min_std)
 
     def update(self, x: np.ndarray) -> None:
         """Add a batch (N, D) of samples (Chan et al. parallel combination)."""

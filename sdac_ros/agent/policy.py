@@ -73,7 +73,8 @@ def _policy_tensors_from_agent(tensors: dict[str, torch.Tensor], meta: dict[str,
         var = tensors['obs_norm.m2'].double() / count if count else torch.ones_like(mean)
         normalize = bool(cfg['obs_normalize'])
         out['obs_norm.mean'] = mean.float()
-        out['obs_norm.std'] = torch.sqrt(var + RunningNormalizer(1).eps).float()
+        std = torch.sqrt(var + RunningNormalizer(1).eps)
+        out['obs_norm.std'] = std.clamp(min=float(cfg.get('obs_norm_min_std', 0.0))).float()
         out['obs_norm.clip'] = torch.tensor([float(cfg['obs_clip']) if normalize else math.inf])
         out['obs_norm.enabled'] = torch.tensor([1 if normalize else 0])
         out['policy.log_std_bounds'] = torch.tensor([float(cfg['log_std_min']),

@@ -132,7 +132,7 @@ class SDAC:
         self.target_entropy = (float(cfg.target_entropy) if cfg.target_entropy is not None
                                else -float(act_dim))
         self.normalizer = RunningNormalizer(obs_dim, cfg.obs_clip, cfg.obs_norm_freeze_after,
-                                            cfg.obs_normalize)
+                                            cfg.obs_normalize, min_std=cfg.obs_norm_min_std)
         self.replay = ReplayBuffer(obs_dim, act_dim, num_costs, cfg.replay_size, num_streams)
         self.d = torch.tensor(cfg.d, dtype=torch.float64)
         self.total_steps = 0          # transitions observed (all streams)
