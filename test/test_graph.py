@@ -189,8 +189,12 @@ def test_sim_and_policy_flow_at_50hz_of_sim_time(spec):
         cmd.linear.x = 0.5
         g.spin_until(lambda: len(jc) > 5, 60.0, '/joint_commands')
         start = len(js), len(jc)
-        t_end = time.monotonic() + 3.0
-        while time.monotonic() < t_end:
+        # at least 3 s of wall clock and 50 new messages of each (a loaded machine steps
+        # the lockstep graph slower, and the count, not the wall time, is what is tested)
+        t_min, t_end = time.monotonic() + 3.0, time.monotonic() + 60.0
+        while time.monotonic() < t_end and (
+                time.monotonic() < t_min or len(js) - start[0] <= 50
+                or len(jc) - start[1] <= 50):
             pub.publish(cmd)
             g.spin(0.05)
         js_run, jc_run = js[start[0]:], jc[start[1]:]
