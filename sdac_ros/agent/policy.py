@@ -68,13 +68,13 @@ def _policy_tensors_from_agent(tensors: dict[str, torch.Tensor], meta: dict[str,
     try:
         cfg = meta['config']
         out = {k: v for k, v in tensors.items() if k.startswith('actor.')}
-        count = int(tensors['obs_norm.count'].reshape(-1)[0])
-        mean = tensors['obs_norm.mean'].double()
-        var = tensors['obs_norm.m2'].double() / count if count else torch.ones_like(mean)
+        # the agent's own normaliser state, so σ is RunningNormalizer.std (eps, floor)
+        norm = RunningNormalizer(tensors['obs_norm.mean'].numel(),
+                                 min_std=float(cfg.get('obs_norm_min_std', 0.0)))
+        norm.load_state_tensors(tensors, 'obs_norm.')
         normalize = bool(cfg['obs_normalize'])
-        out['obs_norm.mean'] = mean.float()
-        std = torch.sqrt(var + RunningNormalizer(1).eps)
-        out['obs_norm.std'] = std.clamp(min=float(cfg.get('obs_norm_min_std', 0.0))).float()
+        out['obs_norm.mean'] = torch.as_tensor(norm.mean, dtype=torch.float32)
+        out['obs_norm.std'] = torch.as_tensor(norm.std, dtype=torch.float32)
         out['obs_norm.clip'] = torch.tensor([float(cfg['obs_clip']) if normalize else math.inf])
         out['obs_norm.enabled'] = torch.tensor([1 if normalize else 0])
         out['policy.log_std_bounds'] = torch.tensor([float(cfg['log_std_min']),
