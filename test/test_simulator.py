@@ -261,3 +261,28 @@ def test_loop_and_rollout_agree_closely(name):
         fb.step(_stand(fb))
     np.testing.assert_allclose(fa.qpos, fb.qpos, atol=2e-3)
     np.testing.assert_array_equal(fa.state().foot_contact, fb.state().foot_contact)
+
+
+@pytest.mark.parametrize('name', ROBOTS)
+def test_one_robot_steps_as_the_rollout_does(name):
+    """A one-robot fleet skips mujoco.rollout (overhead) but must give its physics bit for
+    bit: the same robot, seed and targets stepped as robot 0 of a two-robot fleet (which goes
+    through mujoco.rollout) ends in the same state, sensors and fall flags."""
+    rng = np.random.default_rng(3)
+    one = Fleet(name, num_envs=1, seed=0, backend='rollout')
+    two = Fleet(name, num_envs=2, seed=0, backend='rollout')
+    two.set_state(np.repeat(one.qpos, 2, axis=0), np.repeat(one.qvel, 2, axis=0))
+    one.set_state(one.qpos.copy(), one.qvel.copy())
+    spec = one.spec
+    span = spec.q_upper - spec.q_lower
+    for _ in range(60):
+        q = spec.default_q + 0.05 * span * rng.standard_normal(spec.n_joints)
+        one.step(q[None])
+        two.step(np.stack([q, spec.default_q]))
+        np.testing.assert_array_equal(one._S[0], two._S[0])
+        np.testing.assert_array_equal(one._SD[0], two._SD[0])
+        assert one.fallen[0] == two.fallen[0]
+        if one.fallen[0]:
+            break
+    one.close()
+    two.close()
