@@ -58,6 +58,18 @@ Each must be an actuated joint of its own leg (the leg's foot site hangs below i
 at the model's reference pose is the base's y axis up to sign (checked by
 `check_against_model`).
 
+A third optional field, `placement_joints`, names per leg the joint that swings its foot
+forwards/backwards and the one that swings it sideways (for the swing-leg placement term of
+the task, TaskConfig.placement_gains)::
+
+    placement_joints:
+      pitch: [left_hip_pitch, right_hip_pitch]   # (n_legs,) one per leg, in leg order
+      roll: [left_hip_roll, right_hip_roll]
+
+Each must be an actuated joint of its own leg (the leg's foot site hangs below it; checked by
+`check_against_model`); which way each one moves its foot is read off the model
+(sdac_ros.task.placement).
+
 A robot *variant* is a YAML with the extra field `base` (another robot YAML: a name in
 config/robots, or a path relative to this file) that inherits every field of its base and
 overrides some. The one model-held field a variant may change is `kp`: the model's position
@@ -99,7 +111,7 @@ REQUIRED_FIELDS: tuple[str, ...] = (
     'com_height_threshold', 'tilt_threshold_deg', 'command_ranges', 'init_height',
     'fall_height', 'timestep', 'substeps')
 # YAML fields that may be left out
-OPTIONAL_FIELDS: tuple[str, ...] = ('mirror', 'ankle_joints')
+OPTIONAL_FIELDS: tuple[str, ...] = ('mirror', 'ankle_joints', 'placement_joints')
 # keys of command_ranges, in the command vector's order [vx, vy, wz]
 COMMAND_KEYS: tuple[str, ...] = ('vx', 'vy', 'wz')
 
@@ -186,6 +198,9 @@ class RobotSpec:
     ankle_joints: tuple[int, ...] | None = None
     """Per leg, the index (into joint_names) of the joint that pitches its sole about the base
     y axis (optional YAML field `ankle_joints`), or None."""
+    placement_joints: tuple[tuple[int, ...], tuple[int, ...]] | None = None
+    """(pitch, roll): per leg, the indices (into joint_names) of the joints that swing its
+    foot forwards and sideways (optional YAML field `placement_joints`), or None."""
 
     @property
     def n_joints(self) -> int:
@@ -462,10 +477,31 @@ def load_robot(name_or_path: str | Path) -> RobotSpec:
             raise r.err('ankle_joints', f'expected {len(leg_names)} distinct names from '
                                         f'joint_names, got {list(names)}')
         extra['ankle_joints'] = tuple(joint_names.index(a) for a in names)
+    if 'placement_joints' in r.raw:
+        extra['placement_joints'] = _read_placement(r, joint_names, leg_names)
     if extra:
         spec = dataclasses.replace(spec, **extra)
         check_against_model(spec, model)
     return spec
+
+
+def _read_placement(r: _Reader, joint_names, leg_names) -> tuple[tuple[int, ...], ...]:
+    """The optional `placement_joints` field {pitch: [...], roll: [...]} as index tuples."""
+    v = r.get('placement_joints')
+    if not isinstance(v, dict) or set(v) != {'pitch', 'roll'}:
+        raise r.err('placement_joints', f'expected a mapping with keys pitch and roll, got {v!r}')
+    out = []
+    for key in ('pitch', 'roll'):
+        names = v[key]
+        if (not isinstance(names, (list, tuple)) or len(names) != len(leg_names)
+                or len(set(names)) != len(names)
+                or any(not isinstance(n, str) or n not in joint_names for n in names)):
+            raise r.err('placement_joints', f'{key}: expected {len(leg_names)} distinct names '
+                                            f'from joint_names, got {names!r}')
+        out.append(tuple(joint_names.index(n) for n in names))
+    if set(out[0]) & set(out[1]):
+        raise r.err('placement_joints', 'a joint cannot be both a pitch and a roll joint')
+    return tuple(out)
 
 
 def _read_mirror(r: _Reader, joint_names, leg_names, lo, hi, q0) -> Mirror:
@@ -628,6 +664,13 @@ def check_against_model(spec: RobotSpec, model=None) -> None:
         _check_mirror(spec, model, jids, err)
     if spec.ankle_joints is not None:
         _check_ankles(spec, model, jids, err)
+    if spec.placement_joints is not None:
+        for joints in spec.placement_joints:
+            for leg, j in enumerate(joints):
+                if not _moves_site(model, jids[j], spec.foot_sites[leg]):
+                    raise err('placement_joints', f'{spec.joint_names[j]} does not move the '
+                                                  f'foot site {spec.foot_sites[leg]} of leg '
+                                                  f'{spec.leg_names[leg]}')
 
 
 def _check_ankles(spec: RobotSpec, model, jids, err) -> None:
@@ -643,12 +686,18 @@ def _check_ankles(spec: RobotSpec, model, jids, err) -> None:
         if abs(axis[1]) < 0.99:
             raise err('ankle_joints', f'{name}: its axis in the base frame is '
                                       f'{np.round(axis, 3).tolist()}, not the y axis')
-        body = model.site_bodyid[_mj_id(model, mujoco.mjtObj.mjOBJ_SITE, spec.foot_sites[leg])]
-        while body != 0 and body != model.jnt_bodyid[jid]:
-            body = model.body_parentid[body]
-        if body == 0:
+        if not _moves_site(model, jid, spec.foot_sites[leg]):
             raise err('ankle_joints', f'{name} does not move the foot site '
                                       f'{spec.foot_sites[leg]} of leg {spec.leg_names[leg]}')
+
+
+def _moves_site(model, jid: int, site: str) -> bool:
+    """Whether joint `jid` is an ancestor of the body that carries `site`."""
+    import mujoco
+    body = model.site_bodyid[_mj_id(model, mujoco.mjtObj.mjOBJ_SITE, site)]
+    while body != 0 and body != model.jnt_bodyid[jid]:
+        body = model.body_parentid[body]
+    return body != 0
 
 
 def spec_summary(spec: RobotSpec) -> str:

@@ -74,3 +74,9 @@ mirror:
 # per leg, the joint that pitches the sole about the base y axis (the ankle term of the task,
 # TaskConfig.ankle_gains; checked against the model's joint axes)
 ankle_joints: [left_toe, right_toe]
+# per leg, the joints that swing the foot forwards (pitch) and sideways (roll): the swing-leg
+# placement term of the task (TaskConfig.placement_gains; which way each moves its foot is
+# read off the model)
+placement_joints:
+  pitch: [left_hip_pitch, right_hip_pitch]
+  roll: [left_hip_roll, right_hip_roll]

@@ -76,6 +76,16 @@ class TaskConfig:
     makes Cassie's open-loop stepping survive 4x the exploration noise (session-10 record).
     Units: k_θ 1, k_θ̇ s. Needs the robot's `ankle_joints`."""
 
+    placement_gains: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """(c_d, k_vy, k_φ) of a swing-leg placement term (all 0 = off, the paper), added to the
+    action before the action filter like the ankle term: each swinging leg's placement pitch
+    joint moves its foot forwards by c_d·d_x (d_x the CoM ahead of the stance foot along the
+    heading, m) and its roll joint moves it to the left by k_vy·v_y + k_φ·φ (v_y the lateral
+    base velocity, φ the roll), in joint radians (sdac_ros/task/placement.py). A deviation
+    from the paper's task for bipeds with a higher foot lift; it lets Cassie step 2 cm high
+    under exploration noise (session-21 record). Units: c_d rad/m, k_vy rad·s/m, k_φ 1.
+    Needs the robot's `placement_joints`."""
+
     mirror: bool = False
     """Left/right mirroring (the public code's; off here by default, as the shipped
     Mini-Cheetah policy was trained without it): while sin φ_0 < 0 (the second half of leg
@@ -147,10 +157,15 @@ class TaskConfig:
                 math.isfinite(float(k)) for k in self.ankle_gains):
             raise ValueError('ankle_gains needs 2 finite values (k_pitch, k_pitch_rate), '
                              f'got {self.ankle_gains!r}')
+        if len(self.placement_gains) != 3 or not all(
+                math.isfinite(float(k)) for k in self.placement_gains):
+            raise ValueError('placement_gains needs 3 finite values (c_d, k_vy, k_roll), '
+                             f'got {self.placement_gains!r}')
         if self.observation_noise_std < 0.0:
             raise ValueError('observation_noise_std must be >= 0, '
                              f'got {self.observation_noise_std}')
 
 
 #: TaskConfig fields held as tuples
-_TUPLE_FIELDS = ('cost_limits', 'attitude_gains', 'ankle_gains', 'fixed_command')
+_TUPLE_FIELDS = ('cost_limits', 'attitude_gains', 'ankle_gains', 'placement_gains',
+                 'fixed_command')

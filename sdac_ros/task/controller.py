@@ -118,7 +118,13 @@ class LocomotionController:
                                  f'ankle_joints ({spec.source} has none)')
             self.ankle = (np.asarray(spec.ankle_joints), ankle_axis_signs(spec),
                           np.asarray(cfg.ankle_gains, dtype=np.float64))
+        #: swing-leg placement term (TaskConfig.placement_gains), or None (off)
+        self.placement = None
+        if any(float(k) != 0.0 for k in cfg.placement_gains):
+            from sdac_ros.task.placement import FootPlacement
+            self.placement = FootPlacement(spec, cfg.placement_gains)
         n = self.n_joints
+        self._place = np.zeros((self.num, n))        # placement offsets of the last observation
         self._att = np.zeros((self.num, 4))          # (φ, ω_x, θ, ω_y) of the last observation
         self._a_f = np.zeros((self.num, n))                           # filtered action a_f
         # history: [err, q̇, q*] × [newest, older] × n; reshape(num, 6n) = observation order
@@ -186,6 +192,7 @@ class LocomotionController:
         self._last_qd[rows] = 0.0
         self._last_cmd[rows] = 0.0
         self._att[rows] = 0.0
+        self._place[rows] = 0.0
 
     def _rows(self, idx, m: int, what: str):
         """Row selector for `idx` and a check that the batch has the matching size."""
@@ -276,13 +283,19 @@ class LocomotionController:
         self._last_q[rows] = state.joint_pos
         self._last_qd[rows] = state.joint_vel
         self._last_cmd[rows] = command
-        if self.attitude is not None or self.ankle is not None:
+        if self.attitude is not None or self.ankle is not None or self.placement is not None:
             # roll φ and pitch θ of R = R_z(ψ)·R_y(θ)·R_x(φ) from g_b = R_wbᵀ·(0, 0, −1) =
             # (sin θ, −sin φ·cos θ, −cos φ·cos θ); base-frame rates ω_x, ω_y
             g = gn[:, :3] / gn[:, 3:]
             w = np.asarray(state.base_ang_vel, dtype=np.float64)
             self._att[rows] = np.stack([np.arctan2(-g[:, 1], -g[:, 2]), w[:, 0],
                                         np.arcsin(np.clip(g[:, 0], -1.0, 1.0)), w[:, 1]], 1)
+        if self.placement is not None:   # planned contact from the true (unmirrored) phases
+            sin_phi = (np.sin(central_phases(self._times(t, m), self.phase_offsets,
+                                             self.config.gait_frequency))
+                       if sin_cos is None else sin_cos[0])
+            self._place[rows] = self.placement.offsets(state, sin_phi <= 0.0,
+                                                       self._att[rows, 0])
         return buf.astype(np.float32)
 
     def levelling(self, att: np.ndarray) -> np.ndarray:
@@ -304,9 +317,13 @@ class LocomotionController:
         out[:, idx] = (k[0] * att[:, 2] + k[1] * att[:, 3])[:, None] * sign[None]
         return out
 
-    def feedback(self, att: np.ndarray) -> np.ndarray:
-        """The reference's attitude feedback (levelling + ankle terms), joint offsets (m, n)."""
+    def feedback(self, att: np.ndarray, rows=slice(None)) -> np.ndarray:
+        """The reference's feedback (levelling, ankle and placement terms) for robots `rows`,
+        joint offsets (m, n); att = (φ, ω_x, θ, ω_y) of those robots (m, 4). The placement
+        term is the one computed at their last observation."""
         out = np.zeros((att.shape[0], self.n_joints))
+        if self.placement is not None:
+            out += self._place[rows]
         if self.attitude is not None:
             out += self.levelling(att)
         if self.ankle is not None:
@@ -339,9 +356,9 @@ class LocomotionController:
                 p, s = self.mirror[2], self.mirror[3]
                 actions = np.array(actions, dtype=np.float64, copy=True)
                 actions[flip] = actions[flip][:, p] * s
-        if self.attitude is not None or self.ankle is not None:
-            # the levelling and ankle terms join the action before the filter
-            actions = actions + self.feedback(self._att[rows]) / self.q_span
+        if self.attitude is not None or self.ankle is not None or self.placement is not None:
+            # the levelling, ankle and placement terms join the action before the filter
+            actions = actions + self.feedback(self._att[rows], rows) / self.q_span
         beta = self.config.action_filter
         # a_f ← (1 − β)·a_f + β·a
         if idx is None:
