@@ -11,13 +11,14 @@ import pytest
 import yaml
 
 from sdac_ros.task import LocomotionController, TaskConfig
-from sdac_ros.task.env import LocomotionEnv
 from sdac_ros.task.placement import FootPlacement, placement_axis_signs
 from sim_bridge.paths import robots_dir
 from sim_bridge.robot import RobotConfigError, load_robot
 from sim_bridge.simulator import Fleet
+from test_attitude import _falls   # open-loop falls of a reference under action noise
 
 GAINS = (-1.0, 0.3, 1.0)
+ANKLE = (-0.3, 0.2)   # config/train_cassie.yaml's ankle term
 
 
 def _variant(tmp_path, **fields) -> str:
@@ -150,28 +151,10 @@ def test_the_term_joins_the_action_before_the_filter():
     fleet.close()
 
 
-def _falls(lift: float, sigma: float, n: int = 16, steps: int = 400, **task) -> float:
-    """Fraction of n Cassies stepping in place open loop (ankle term on, lift `lift` m, zero
-    command) under i.i.d. action noise a = tanh(σ·ε) that fall within `steps` control
-    steps."""
-    cfg = TaskConfig(use_trajectory_generator=True, foot_lift_height=lift,
-                     ankle_gains=(-0.3, 0.2), resample_commands=False,
-                     fixed_command=(0.0, 0.0, 0.0), **task)
-    env = LocomotionEnv('cassie', num_envs=n, config=cfg, seed=0)
-    rng = np.random.default_rng(0)
-    fell = np.zeros(n, dtype=bool)
-    try:
-        for _ in range(steps):
-            r = env.step(np.tanh(sigma * rng.standard_normal((n, env.act_dim))))
-            fell |= r.info['fallen']
-    finally:
-        env.close()
-    return float(fell.mean())
-
-
 def test_placement_lets_cassie_step_higher_under_exploration_noise():
-    """The 2 cm lift (1 cm is the recipe's without the term): under σ = 0.018 many robots
-    fall sideways or backwards without the term, few with it."""
-    without = _falls(0.02, 0.018)
-    with_ = _falls(0.02, 0.018, placement_gains=GAINS)
+    """Cassie stepping in place open loop (the recipe's ankle term, zero command) on a 2 cm
+    lift (the recipe's is 1 cm) under σ = 0.018: many robots fall sideways or backwards
+    without the term, few with it."""
+    without = _falls('cassie', 0.018, 0.02, steps=400, ankle_gains=ANKLE)
+    with_ = _falls('cassie', 0.018, 0.02, steps=400, ankle_gains=ANKLE, placement_gains=GAINS)
     assert without >= 0.25 and with_ <= 0.1, (without, with_)
