@@ -270,10 +270,8 @@ class LocomotionController:
         if sin_cos is None:
             phi = central_phases(self._times(t, m), self.phase_offsets,
                                  self.config.gait_frequency)
-            np.cos(phi, out=buf[:, self._s_cos])                           # n_legs
-            np.sin(phi, out=buf[:, self._s_sin])                           # n_legs
-        else:
-            buf[:, self._s_sin], buf[:, self._s_cos] = sin_cos
+            sin_cos = (np.sin(phi), np.cos(phi))
+        buf[:, self._s_sin], buf[:, self._s_cos] = sin_cos                 # n_legs each
         buf[:, self._s_hist] = self._hist[rows].reshape(m, -1)             # 6n
         if self.mirror is not None:   # the mirror image while sin φ_0 < 0: o' = S·o[P]
             flip = buf[:, self._s_sin.start] < 0.0
@@ -291,10 +289,7 @@ class LocomotionController:
             self._att[rows] = np.stack([np.arctan2(-g[:, 1], -g[:, 2]), w[:, 0],
                                         np.arcsin(np.clip(g[:, 0], -1.0, 1.0)), w[:, 1]], 1)
         if self.placement is not None:   # planned contact from the true (unmirrored) phases
-            sin_phi = (np.sin(central_phases(self._times(t, m), self.phase_offsets,
-                                             self.config.gait_frequency))
-                       if sin_cos is None else sin_cos[0])
-            self._place[rows] = self.placement.offsets(state, sin_phi <= 0.0,
+            self._place[rows] = self.placement.offsets(state, sin_cos[0] <= 0.0,
                                                        self._att[rows, 0])
         return buf.astype(np.float32)
 
