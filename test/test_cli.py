@@ -191,3 +191,29 @@ def test_card_status_names_held_out_seeds_that_fall():
     mixed = _status(res(0.2, 0.0), [(1, res(0.22, 0.0)), (2, res(0.2, 0.05))])
     assert mixed.startswith('meets') and 'held-out seed(s) 2 it falls' in mixed
     assert _status(res(0.4, 0.0), []).startswith('INTERIM')
+
+
+def test_evaluation_scores_eq20_tilt_whatever_the_training_surrogate():
+    """A policy trained on the graded tilt surrogate is scored with eq. 20's indicator."""
+    import numpy as np
+
+    from sdac_ros.task import LocomotionEnv, TaskConfig
+    from sdac_ros.training.evaluate import evaluate
+
+    # front hips and knees flexed, rear legs at the reference: a steady lean of ~13° < 15°
+    lean = np.array([0.0, 0.2, 0.2] * 2 + [0.0] * 6)
+    act = lambda o: np.tile(lean, (o.shape[0], 1))  # noqa: E731
+    ramp = {'tilt_cost_ramp_deg': 10.0}
+    env = LocomotionEnv('mini_cheetah', num_envs=2, config=TaskConfig(episode_length=60, **ramp),
+                        seed=1)
+    try:
+        obs = env.reset(seed=1)
+        tilt = [env.step(act(obs)).costs[:, 0] for _ in range(60)]
+    finally:
+        env.close()
+    assert np.mean(tilt[-20:]) > 0.5                 # the surrogate sees the lean in training
+    res = evaluate(act, robot='mini_cheetah', episodes=2, steps=60, seed=1,
+                   task_overrides=ramp)
+    plain = evaluate(act, robot='mini_cheetah', episodes=2, steps=60, seed=1)
+    assert res.fall_rate == 0 and res.cost_rates[0] == 0.0     # 13° < 15°: C1 = 0
+    assert res.cost_rates == plain.cost_rates

@@ -298,6 +298,14 @@ def test_run_costs_with_the_task_code():
     np.testing.assert_allclose(c[:, 2], (1 - xi * xi_hat).sum(axis=1) / 4.0)
     g = gait_contacts(s, spec.gait_phase_offsets, cfg.gait_frequency)
     np.testing.assert_array_equal(g.planned, xi < 0)
+    # a run is scored by eq. 20's C1, not by a training surrogate of it: leaning 10°
+    s.state.base_quat[:] = [math.cos(math.radians(5.0)), math.sin(math.radians(5.0)), 0.0, 0.0]
+    ramp = TaskConfig(tilt_cost_ramp_deg=10.0)
+    np.testing.assert_array_equal(run_costs(s, spec, ramp, com_fn)[:, 0], 0.0)
+    from sdac_ros.task import costs
+    trained = costs(s.state, g.gait_t, com_z, spec.gait_phase_offsets, spec.tilt_threshold,
+                    spec.com_height_threshold, ramp)
+    np.testing.assert_allclose(trained[:, 0], 0.5, atol=1e-9)    # (10° − 5°)/10°
 
 
 def test_plots_write_pngs(tmp_path):

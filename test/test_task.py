@@ -110,6 +110,35 @@ def test_cost_tilt_and_com_height():
     assert _costs(s2, [0.0], [0.5])[0, 0] == 1.0
 
 
+def test_cost_tilt_graded_surrogate():
+    # ramp w = 10°: C1' = clip((θ − 5°)/10°, 0, 1); rows 0°, 4°, 7.5° roll, 12° pitch, 15°, 40°
+    angles = [0.0, 4.0, 7.5, 12.0, 15.0, 40.0]
+    axes = [[1, 0, 0], [1, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [0, 1, 0]]
+    quats = [quat_axis_angle(ax, math.radians(a)) for ax, a in zip(axes, angles)]
+    s = make_state(num=6, base_quat=quats)
+    cfg = TaskConfig(tilt_cost_ramp_deg=10.0)
+    c = costs(s, np.zeros(6), np.full(6, 0.5), TROT, math.radians(15), 0.3, cfg)
+    np.testing.assert_allclose(c[:, 0], [0.0, 0.0, 0.25, 0.7, 1.0, 1.0], atol=1e-9)
+    # the surrogate bounds eq. 20's indicator from above, on a sweep of angles
+    sweep = np.radians(np.linspace(0.0, 180.0, 721))
+    s = make_state(num=sweep.size, base_quat=[quat_axis_angle([0, 1, 0], a) for a in sweep])
+    graded = costs(s, np.zeros(sweep.size), np.full(sweep.size, 0.5), TROT,
+                   math.radians(15), 0.3, cfg)[:, 0]
+    indicator = costs(s, np.zeros(sweep.size), np.full(sweep.size, 0.5), TROT,
+                      math.radians(15), 0.3, TaskConfig())[:, 0]
+    assert np.all(graded >= indicator) and np.all((graded >= 0) & (graded <= 1))
+    assert np.any((graded > 0) & (indicator == 0))
+    # the other costs are untouched
+    np.testing.assert_array_equal(
+        costs(s, np.zeros(sweep.size), np.full(sweep.size, 0.5), TROT, math.radians(15), 0.3,
+              cfg)[:, 1:],
+        costs(s, np.zeros(sweep.size), np.full(sweep.size, 0.5), TROT, math.radians(15), 0.3,
+              TaskConfig())[:, 1:])
+    for bad in (-1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match='tilt_cost_ramp_deg'):
+            TaskConfig(tilt_cost_ramp_deg=bad)
+
+
 def test_cost_contact_timing_hand_computed():
     # t = π/20 s: φ = {π/2, 3π/2, 3π/2, π/2} → ξ = {−1, +1, +1, −1}
     contact = [[True, False, False, True],    # matches the plan: Σ(1 − 1)/8 = 0

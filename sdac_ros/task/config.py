@@ -45,6 +45,15 @@ class TaskConfig:
     cost_limits: tuple[float, float, float] = (0.025, 0.025, 0.4)
     """Per-step cost-rate limits d_k·(1 − γ) for (tilt, com_height, contact_timing)."""
 
+    tilt_cost_ramp_deg: float = 0.0
+    """w of a graded training surrogate of the tilt cost (0 = off, the paper's indicator):
+    C1' = clip((θ − (a − w))/w, 0, 1), θ the angle between the base z-axis and the world
+    z-axis, a the robot's threshold (15°), w in degrees. C1' ≥ C1 everywhere (both are 1 from
+    a on), so a policy that keeps E[ΣγᵗC1'] within d keeps eq. 20's constraint too; the ramp
+    lets the cost critics see a lean before it becomes a fall. A deviation from the paper's
+    cost, for training only: the evaluation (sdac_ros/training/evaluate.py) and the run
+    analysis always score eq. 20's C1."""
+
     use_trajectory_generator: bool = False
     """Add a reference foot lift in phase with the gait clock to q_ref (off = paper)."""
 
@@ -161,6 +170,9 @@ class TaskConfig:
                 math.isfinite(float(k)) for k in self.placement_gains):
             raise ValueError('placement_gains needs 3 finite values (c_d, k_vy, k_roll), '
                              f'got {self.placement_gains!r}')
+        if not (math.isfinite(self.tilt_cost_ramp_deg) and self.tilt_cost_ramp_deg >= 0.0):
+            raise ValueError('tilt_cost_ramp_deg must be a finite angle >= 0 (degrees), '
+                             f'got {self.tilt_cost_ramp_deg!r}')
         if self.observation_noise_std < 0.0:
             raise ValueError('observation_noise_std must be >= 0, '
                              f'got {self.observation_noise_std}')

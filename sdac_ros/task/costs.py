@@ -5,6 +5,8 @@ C2 = 1[CoM height ≤ b]                             com_height, b = spec.com_he
 C3 = Σ_i (1 − ξ_i·ξ̂_i)/(2·n_legs)                  contact_timing, ξ planned (eq. 19),
                                                     ξ̂ measured (−1 = foot on the ground)
 Each C3 mismatch adds 1/n_legs, so C3 is the fraction of legs off the planned timing.
+With `TaskConfig.tilt_cost_ramp_deg` = w > 0 (a training surrogate, off by default) C1 is
+graded: C1' = clip((θ − (a − w))/w, 0, 1) ≥ C1.
 """
 from __future__ import annotations
 
@@ -35,6 +37,13 @@ def _cost_tilt(cos_tilt: np.ndarray, cos_threshold: float) -> np.ndarray:
     """C1 = 1[angle ≥ a] ⇔ 1[cos(angle) ≤ cos a] (cos decreases on [0, π]). (N,) bool."""
     # compare cosines, no arccos on the hot path
     return cos_tilt <= cos_threshold
+
+
+def _cost_tilt_graded(cos_tilt: np.ndarray, threshold: float, width: float) -> np.ndarray:
+    """C1' = clip((θ − (a − w))/w, 0, 1), θ = arccos(cos_tilt); a, w rad. (N,) float."""
+    theta = np.arccos(np.clip(cos_tilt, -1.0, 1.0))
+    # 0 below a − w, linear up to 1 at a, 1 beyond (C1' ≥ C1 = 1[θ ≥ a])
+    return np.clip((theta - (threshold - width)) / width, 0.0, 1.0)
 
 
 def _cost_com_height(com_height: np.ndarray, threshold: float) -> np.ndarray:
@@ -71,7 +80,12 @@ def costs(state: RobotState, t: np.ndarray, com_height: np.ndarray, phase_offset
     if sin_phases is None:
         # sin φ_i of the gait clock at the time of s'
         sin_phases = np.sin(central_phases(t, phase_offsets, config.gait_frequency))
-    out[:, 0] = _cost_tilt(tilt_cos(state.base_quat, gravity_norm), math.cos(tilt_threshold))
+    cos_tilt = tilt_cos(state.base_quat, gravity_norm)
+    if config.tilt_cost_ramp_deg > 0.0:
+        out[:, 0] = _cost_tilt_graded(cos_tilt, tilt_threshold,
+                                      math.radians(config.tilt_cost_ramp_deg))
+    else:
+        out[:, 0] = _cost_tilt(cos_tilt, math.cos(tilt_threshold))
     out[:, 1] = _cost_com_height(com_height, com_height_threshold)
     out[:, 2] = _cost_contact_timing(sin_phases, state.foot_contact)
     return out
