@@ -11,9 +11,11 @@ Not a speed benchmark: the two tables a trainer wants next to `sdac-eval`'s sing
 2. Falls under exploration (the policy's own σ, as the training fleet acts): --fleet robots
    with commands drawn from the robot's training ranges (the task's focus ranges off); the
    table shows the fall rate per v_x bin, and each fall's command, control step and the
-   base's roll / pitch (deg) and height (m) at that step. The trust-region step is a
-   recovery step whenever the fleet's falls push a cost estimate over its limit, so this is
-   where learning stalls (docs/sessions/2026-12-15-session11.md).
+   base's roll / pitch (deg) and height (m) at that step, and for how many steps before it
+   the base leaned more than 8° (against how often the robots that stayed up lean that far:
+   what a graded tilt cost, `task.tilt_cost_ramp_deg`, lets the cost critics see). The
+   trust-region step is a recovery step whenever the fleet's falls push a cost estimate
+   over its limit, so this is where learning stalls (docs/sessions/2026-12-15-session11.md).
 
 Options for "what if" probes: --task KEY=VALUE overrides a task setting of the policy's card
 (e.g. attitude_gains=[6,0.6,6,0.6]), --log-std X sets the fleet's exploration σ = e^X.
@@ -30,7 +32,7 @@ import numpy as np
 import torch
 
 from sdac_ros.agent import Policy
-from sdac_ros.task import LocomotionEnv, TaskConfig
+from sdac_ros.task import LocomotionEnv, TaskConfig, tilt_cos
 from sdac_ros.training.cli import parse_assignments
 
 
@@ -96,6 +98,7 @@ def falls(policy: Policy, n: int, steps: int, seed: int, task_set: dict) -> None
                         config=_task(policy, steps, task_set), seed=seed)
     gen = torch.Generator().manual_seed(seed)
     events = []
+    tilt = np.zeros((steps, n))            # angle between base z and world z, deg
     try:
         obs = env.reset(seed=seed)
         cmd = env.commands.copy()
@@ -103,9 +106,11 @@ def falls(policy: Policy, n: int, steps: int, seed: int, task_set: dict) -> None
         for k in range(steps):
             res = env.step(policy.act(obs, deterministic=False, generator=gen))
             obs = res.obs
+            tilt[k] = np.degrees(np.arccos(np.clip(tilt_cos(env.last_state.base_quat), -1, 1)))
             for i in np.flatnonzero(res.info['fallen'] & ~fell):
                 roll, pitch = _roll_pitch_deg(env.last_state.base_quat[i])
-                events.append((cmd[i], k, roll, pitch, float(env.last_state.base_pos[i, 2])))
+                events.append((cmd[i], k, roll, pitch, float(env.last_state.base_pos[i, 2]),
+                               _lean_lead(tilt[:k + 1, i], LEAN_DEG)))
             fell |= res.info['fallen']
     finally:
         env.close()
@@ -117,9 +122,25 @@ def falls(policy: Policy, n: int, steps: int, seed: int, task_set: dict) -> None
     for lo, hi in zip(edges[:-1], edges[1:]):
         m = (cmd[:, 0] >= lo) & (cmd[:, 0] < hi)
         print(f'| [{lo:+.2f}, {hi:+.2f}) | {int(m.sum())} | {int(fell[m].sum())} |')
-    for c, k, roll, pitch, z in events:
+    if (~fell).any():
+        walk = tilt[:, ~fell]
+        print(f'tilt of the robots that did not fall: median {np.median(walk):.1f}°, 99th '
+              f'percentile {np.percentile(walk, 99):.1f}°, {np.mean(walk > LEAN_DEG):.2%} of '
+              f'their steps above {LEAN_DEG:.0f}°')
+    for c, k, roll, pitch, z, lead in events:
         print(f'  fell: command v_x {c[0]:+.2f} ω_z {c[2]:+.2f}, step {k}, roll {roll:+.0f}°, '
-              f'pitch {pitch:+.0f}°, base height {z:.2f} m')
+              f'pitch {pitch:+.0f}°, base height {z:.2f} m, tilt above {LEAN_DEG:.0f}° for the '
+              f'last {lead} steps')
+
+
+#: a lean (deg) that the falls table reports the lead time of
+LEAN_DEG = 8.0
+
+
+def _lean_lead(tilt: np.ndarray, lean: float) -> int:
+    """Steps at the end of a (T,) tilt series (deg) since it last rose above `lean`."""
+    below = np.flatnonzero(tilt <= lean)
+    return int(tilt.size - 1 - below[-1]) if below.size else int(tilt.size)
 
 
 def main(argv: list[str] | None = None) -> int:

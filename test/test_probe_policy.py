@@ -23,3 +23,10 @@ def test_speeds_skip_fallen_robots(probe):
     # at a zero command nobody falls and the robots step about in place
     (_, mean0, fell0), = probe.speeds(policy, [0.0], 4, 300, 7, {})
     assert fell0 == 0 and abs(mean0) < 0.3
+
+
+def test_lean_lead_counts_the_last_steps_above_the_lean(probe):
+    import numpy as np
+    assert probe._lean_lead(np.array([1.0, 9.0, 2.0, 9.0, 12.0, 80.0]), 8.0) == 3
+    assert probe._lean_lead(np.array([1.0, 2.0]), 8.0) == 0
+    assert probe._lean_lead(np.array([9.0, 10.0]), 8.0) == 2
