@@ -60,6 +60,12 @@ def test_eval_sweeps_policies_and_seeds(run_dir, tmp_path, capsys):
                       '--episodes', '2', '--steps', '20', '--json', str(tmp_path / 'one.json')]) == 0
     one = json.loads((tmp_path / 'one.json').read_text())
     assert one['rms_vx'] == data[1]['rms_vx'] == data[3]['rms_vx']
+    # the flag repeated adds policies (it does not replace the earlier ones)
+    assert eval_main(['--robot', 'mini_cheetah', '--policy', ckpt, '--policy', ckpt,
+                      '--seeds', '3,4', '--episodes', '2', '--steps', '20',
+                      '--json', str(tmp_path / 'again.json')]) == 0
+    again = json.loads((tmp_path / 'again.json').read_text())
+    assert [d['rms_vx'] for d in again] == [d['rms_vx'] for d in data]
     summary = [l for l in rows if '| all 2 |' in l][0]
     verdict = 'yes' if data[0]['fall_rate'] == 0 and data[1]['fall_rate'] == 0 and \
         data[0]['limits_met'] and data[1]['limits_met'] else 'no'

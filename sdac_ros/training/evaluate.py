@@ -187,9 +187,9 @@ def main(argv: list[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog='sdac-eval', description=__doc__.splitlines()[0])
     p.add_argument('--robot', default='mini_cheetah')
-    p.add_argument('--policy', nargs='+', default=None,
-                   help='policy or checkpoint .safetensors, one or more (default: '
-                        'policies/<robot>.safetensors)')
+    p.add_argument('--policy', nargs='+', action='extend', default=None,
+                   help='policy or checkpoint .safetensors, one or more; repeating the flag '
+                        'adds more (default: policies/<robot>.safetensors)')
     p.add_argument('--episodes', type=int, default=20)
     p.add_argument('--steps', type=int, default=500)
     p.add_argument('--seed', type=int, default=12345)
