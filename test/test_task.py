@@ -137,6 +137,10 @@ def test_cost_tilt_graded_surrogate():
     for bad in (-1.0, math.nan, math.inf):
         with pytest.raises(ValueError, match='tilt_cost_ramp_deg'):
             TaskConfig(tilt_cost_ramp_deg=bad)
+    # a ramp wider than the threshold would charge the upright robot: refused
+    with pytest.raises(ValueError, match='wider than the tilt threshold 15'):
+        costs(s, np.zeros(sweep.size), np.full(sweep.size, 0.5), TROT, math.radians(15), 0.3,
+              TaskConfig(tilt_cost_ramp_deg=16.0))
 
 
 def test_cost_contact_timing_hand_computed():

@@ -52,7 +52,7 @@ class TaskConfig:
     a on), so a policy that keeps E[ΣγᵗC1'] within d keeps eq. 20's constraint too; the ramp
     lets the cost critics see a lean before it becomes a fall. A deviation from the paper's
     cost, for training only: the evaluation (sdac_ros/training/evaluate.py) and the run
-    analysis always score eq. 20's C1."""
+    analysis always score eq. 20's C1. w must not exceed a (the step raises ValueError)."""
 
     use_trajectory_generator: bool = False
     """Add a reference foot lift in phase with the gait clock to q_ref (off = paper)."""

@@ -82,8 +82,11 @@ def costs(state: RobotState, t: np.ndarray, com_height: np.ndarray, phase_offset
         sin_phases = np.sin(central_phases(t, phase_offsets, config.gait_frequency))
     cos_tilt = tilt_cos(state.base_quat, gravity_norm)
     if config.tilt_cost_ramp_deg > 0.0:
-        out[:, 0] = _cost_tilt_graded(cos_tilt, tilt_threshold,
-                                      math.radians(config.tilt_cost_ramp_deg))
+        width = math.radians(config.tilt_cost_ramp_deg)
+        if width > tilt_threshold:       # the ramp would charge the upright robot
+            raise ValueError(f'tilt_cost_ramp_deg {config.tilt_cost_ramp_deg} is wider than the '
+                             f'tilt threshold {math.degrees(tilt_threshold):g} deg')
+        out[:, 0] = _cost_tilt_graded(cos_tilt, tilt_threshold, width)
     else:
         out[:, 0] = _cost_tilt(cos_tilt, math.cos(tilt_threshold))
     out[:, 1] = _cost_com_height(com_height, com_height_threshold)
