@@ -122,25 +122,23 @@ def test_cost_tilt_graded_surrogate():
     # the surrogate bounds eq. 20's indicator from above, on a sweep of angles
     sweep = np.radians(np.linspace(0.0, 180.0, 721))
     s = make_state(num=sweep.size, base_quat=[quat_axis_angle([0, 1, 0], a) for a in sweep])
-    graded = costs(s, np.zeros(sweep.size), np.full(sweep.size, 0.5), TROT,
-                   math.radians(15), 0.3, cfg)[:, 0]
-    indicator = costs(s, np.zeros(sweep.size), np.full(sweep.size, 0.5), TROT,
-                      math.radians(15), 0.3, TaskConfig())[:, 0]
+
+    def sweep_costs(config):
+        return costs(s, np.zeros(sweep.size), np.full(sweep.size, 0.5), TROT,
+                     math.radians(15), 0.3, config)
+
+    with_ramp, plain = sweep_costs(cfg), sweep_costs(TaskConfig())
+    graded, indicator = with_ramp[:, 0], plain[:, 0]
     assert np.all(graded >= indicator) and np.all((graded >= 0) & (graded <= 1))
     assert np.any((graded > 0) & (indicator == 0))
     # the other costs are untouched
-    np.testing.assert_array_equal(
-        costs(s, np.zeros(sweep.size), np.full(sweep.size, 0.5), TROT, math.radians(15), 0.3,
-              cfg)[:, 1:],
-        costs(s, np.zeros(sweep.size), np.full(sweep.size, 0.5), TROT, math.radians(15), 0.3,
-              TaskConfig())[:, 1:])
+    np.testing.assert_array_equal(with_ramp[:, 1:], plain[:, 1:])
     for bad in (-1.0, math.nan, math.inf):
         with pytest.raises(ValueError, match='tilt_cost_ramp_deg'):
             TaskConfig(tilt_cost_ramp_deg=bad)
     # a ramp wider than the threshold would charge the upright robot: refused
     with pytest.raises(ValueError, match='wider than the tilt threshold 15'):
-        costs(s, np.zeros(sweep.size), np.full(sweep.size, 0.5), TROT, math.radians(15), 0.3,
-              TaskConfig(tilt_cost_ramp_deg=16.0))
+        sweep_costs(TaskConfig(tilt_cost_ramp_deg=16.0))
 
 
 def test_cost_contact_timing_hand_computed():
