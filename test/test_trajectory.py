@@ -94,3 +94,21 @@ def test_stride_bad_settings(spec):
         TaskConfig(stride_gain=-0.1)
     with pytest.raises(ValueError, match='gain'):
         StrideGenerator(spec, 10.0, 0.05, 0.0)
+
+
+def test_stride_table_converges_or_stops_near_the_reach(spec):
+    """Each IK grid entry puts the foot within 1 mm of its goal where the goal is within
+    reach (|Δx| ≤ 5 cm), and nowhere further from the goal than the standing foot is: with
+    almost no damping (μ = 1e-6) the Cassie entry at Δx = +18 cm, Δz = 0 once left the leg
+    folded 0.6 m away."""
+    gen = StrideGenerator(spec, 10.0, 0.02, 1.0)
+    stand = _feet(spec, spec.default_q)
+    for ix, dx in enumerate(gen.dx):
+        for iz, dz in enumerate(gen.dz):
+            goal = stand + np.array([dx, 0.0, dz])
+            q = np.asarray(spec.default_q) + gen.table[:, ix, iz].sum(axis=0)
+            err = np.linalg.norm(_feet(spec, q) - goal, axis=1)
+            start = np.linalg.norm(stand - goal, axis=1)
+            assert np.all(err <= start + 1e-6), (dx, dz, err, start)
+            if abs(dx) <= 0.05:
+                assert np.all(err < 1e-3), (dx, dz, err)

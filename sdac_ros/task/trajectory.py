@@ -155,7 +155,9 @@ def _ik_table(spec, dxs: np.ndarray, dzs: np.ndarray, iterations: int = 60) -> n
     Damped Gauss-Newton δq = Jᵀ(JJᵀ + μI)⁻¹·e on the foot site, J its (3, n) world-frame
     position Jacobian w.r.t. the actuated joints (columns of other legs are zero, so each
     offset lives on its own leg), kept inside the joint limits, warm-started along the grid.
-    Unreachable points end at the nearest reachable pose.
+    Unreachable points end near the nearest reachable pose: μ = 1e-4 keeps the steps bounded
+    near the leg's singular (stretched) poses, where μ = 1e-6 once left Cassie's leg folded
+    0.6 m from its goal at Δx = +18 cm.
     """
     model = posed_model(spec)
     mj, data, place, _ = model
@@ -177,7 +179,7 @@ def _ik_table(spec, dxs: np.ndarray, dzs: np.ndarray, iterations: int = 60) -> n
                 q0 = warm.get(neighbour, q_ref) if dx != 0 else q_ref
                 goal = stand + np.array([dx, 0.0, dz])
                 q = foot_ik(model, sid, goal, q0, lower, upper, iterations, tol=1e-7,
-                            damping=1e-6)
+                            damping=1e-4)
                 warm[ix] = q
                 table[i, ix, iz] = q - q_ref
     table[np.abs(table) < 1e-9] = 0.0
