@@ -33,8 +33,7 @@ def run(policy: Policy, seed: int, scale: float = 1.0, episodes: int = 20,
         steps: int = 500) -> dict:
     """sdac-eval's episodes with the policy shown v_x^cmd·scale; scored on the true command.
     At scale 1 the return and RMS are sdac-eval's (same environment, seed and actions)."""
-    cfg = TaskConfig(**{**policy.info.get('task', {}), 'episode_length': steps,
-                        'command_focus_fraction': 0.0})
+    cfg = TaskConfig(**policy.info.get('task', {})).for_evaluation(episode_length=steps)
     env = LocomotionEnv(policy.info['robot'], num_envs=episodes, config=cfg, seed=seed)
     try:
         env.reset(seed=seed)

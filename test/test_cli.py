@@ -90,6 +90,11 @@ def test_card_names_each_task_deviation():
     lines = _task_lines({'power_weight': 5e-4, 'mirror': True})
     assert len(lines) == 2
     assert any('power weight 0.0005' in l and "paper's reward: 1e-3" in l for l in lines)
+    lines = _task_lines({'push_interval': 2.0, 'push_velocity': 0.15, 'tilt_cost_ramp_deg': 10.0})
+    assert len(lines) == 2                                  # push_velocity shares push's line
+    assert any('every 2.0 s' in l and 'U(-0.15, 0.15)' in l and 'never pushes' in l
+               for l in lines)
+    assert any('10.0°' in l and "eq. 20's indicator" in l for l in lines)
 
 
 def test_ship_a_kept_policy_file_of_the_run(run_dir, tmp_path):

@@ -271,3 +271,75 @@ def test_command_focus_bad_settings_raise():
     with pytest.raises(ValueError, match='not inside'):
         LocomotionEnv(ROBOTS[0], num_envs=2, seed=0, config=TaskConfig(
             command_focus_fraction=0.5, command_focus_ranges={'vx': [0, 30]}))
+
+
+def test_pushes_hit_standing_robots_at_the_set_rate():
+    """push_interval T: a standing robot is pushed with probability Δt/T per control step;
+    a push changes only its base's horizontal world velocity, by at most push_velocity per
+    axis; fallen robots are never pushed."""
+    cfg = TaskConfig(push_interval=0.1, push_velocity=0.4)     # Δt = 0.02 s: p = 0.2
+    env = LocomotionEnv(ROBOTS[0], num_envs=400, seed=3, config=cfg)
+    try:
+        env.reset(seed=3)
+        env.fleet.fallen[:100] = True
+        before = env.fleet.qvel.copy()
+        env._push()
+        dv = env.fleet.qvel - before
+    finally:
+        env.close()
+    hit = np.any(dv != 0.0, axis=1)
+    assert not hit[:100].any()                                 # fallen: never pushed
+    assert 0.13 < hit[100:].mean() < 0.27                      # 300 robots at p = 0.2
+    assert np.all(dv[:, 2:] == 0.0)                            # v_z and every other dof
+    assert np.all(np.abs(dv[:, :2]) <= 0.4)
+    assert np.abs(dv[hit, :2]).max() > 0.3                     # uniform on [−0.4, 0.4]
+
+
+def test_pushes_move_the_robot_and_are_seeded():
+    cfg = TaskConfig(episode_length=40, push_interval=0.2, push_velocity=0.5)
+
+    def run(config):
+        env = LocomotionEnv(ROBOTS[0], num_envs=4, seed=5, config=config)
+        try:
+            env.reset(seed=5)
+            return np.array([env.step(np.zeros((4, env.act_dim))).obs for _ in range(30)])
+        finally:
+            env.close()
+
+    pushed = run(cfg)
+    np.testing.assert_array_equal(pushed, run(cfg))            # same seed, same pushes
+    plain = run(TaskConfig(episode_length=40))
+    assert not np.allclose(pushed, plain)
+
+
+def test_evaluation_never_pushes():
+    """A policy trained with pushes is evaluated without them (evaluate forces them off)."""
+    from sdac_ros.training.evaluate import evaluate
+
+    act = lambda o: np.zeros((o.shape[0], 12))  # noqa: E731
+    push = {'push_interval': 0.05, 'push_velocity': 1.0}
+    res = evaluate(act, robot='mini_cheetah', episodes=2, steps=40, seed=1, task_overrides=push)
+    plain = evaluate(act, robot='mini_cheetah', episodes=2, steps=40, seed=1)
+    assert res.rms_vx == plain.rms_vx and res.cost_rates == plain.cost_rates
+
+
+def test_push_bad_settings_raise():
+    with pytest.raises(ValueError, match='push_interval'):
+        TaskConfig(push_interval=-1.0, push_velocity=0.1)
+    with pytest.raises(ValueError, match='push_velocity'):
+        TaskConfig(push_interval=1.0, push_velocity=float('nan'))
+    with pytest.raises(ValueError, match='both'):
+        TaskConfig(push_interval=1.0)
+    with pytest.raises(ValueError, match='both'):
+        TaskConfig(push_velocity=0.2)
+
+
+def test_for_evaluation_turns_the_training_only_choices_off():
+    cfg = TaskConfig(push_interval=2.0, push_velocity=0.2, tilt_cost_ramp_deg=5.0,
+                     command_focus_fraction=0.5, command_focus_ranges={'vx': [0, 1]},
+                     foot_lift_height=0.02)
+    ev = cfg.for_evaluation(episode_length=77)
+    assert (ev.push_interval, ev.push_velocity, ev.tilt_cost_ramp_deg,
+            ev.command_focus_fraction) == (0.0, 0.0, 0.0, 0.0)
+    assert ev.episode_length == 77 and ev.foot_lift_height == 0.02    # the task itself kept
+    assert set(TaskConfig.TRAINING_ONLY) <= set(TaskConfig().__dict__)

@@ -10,7 +10,7 @@ offsets) against /foot_contacts. A fall is the model's own test: base height bel
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
@@ -52,7 +52,7 @@ def run_costs(series: RunSeries, spec: Any, task_config: Any = None, com_fn: Any
     from sdac_ros.task import CenterOfMass, TaskConfig, costs
 
     # eq. 20's costs: a training surrogate of the tilt cost is not what a run is scored by
-    cfg = replace(task_config or TaskConfig(), tilt_cost_ramp_deg=0.0)
+    cfg = (task_config or TaskConfig()).for_evaluation()
     com_fn = com_fn or CenterOfMass(spec)
     gait = gait_contacts(series, spec.gait_phase_offsets, cfg.gait_frequency)
     com_z = np.asarray(com_fn(series.state))[:, 2]                      # (T,) m

@@ -7,7 +7,7 @@ this dataclass only holds what is the same for every robot.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from sim_bridge.robot import COMMAND_KEYS
 
@@ -111,6 +111,19 @@ class TaskConfig:
     observation_noise_std: float = 0.0
     """Std of additive Gaussian noise on every observation entry (0 = off, the paper)."""
 
+    push_interval: float = 0.0
+    """Mean time between random pushes of each standing robot in training, s (0 = off, the
+    paper): per control step a robot is pushed with probability Δt/T (a Poisson process of
+    mean interval T, Δt the control period), and a push adds Δv ~ U(−p, p) to each of its
+    base's horizontal world velocities (p = `push_velocity`). A training-distribution choice
+    only, like the command focus (the push-robot practice of legged-robot RL): the robots
+    visit leaning and stumbling states that the policy must recover from, so the critics
+    see the fall hazard before the falls. The evaluation (sdac_ros/training/evaluate.py)
+    never pushes; the reward, costs and SDAC are unchanged."""
+
+    push_velocity: float = 0.0
+    """p, m/s: the half-width of each push's uniform velocity change (see push_interval)."""
+
     command_focus_fraction: float = 0.0
     """Fraction of the training episodes whose command is drawn uniformly from
     `command_focus_ranges` instead of the robot's full command ranges (0 = off, the paper).
@@ -120,6 +133,16 @@ class TaskConfig:
     command_focus_ranges: dict | None = None
     """{vx | vy | wz: [lo, hi]} sub-ranges for the focused episodes (m/s, rad/s; each inside
     the robot's range, checked by LocomotionEnv); keys left out use the full range."""
+
+    #: training-distribution choices and training surrogates, with the values that turn
+    #: them off: evaluations, videos and run analyses score the task without them
+    TRAINING_ONLY = {'command_focus_fraction': 0.0, 'tilt_cost_ramp_deg': 0.0,
+                     'push_interval': 0.0, 'push_velocity': 0.0}
+
+    def for_evaluation(self, **changes) -> 'TaskConfig':
+        """This task as it is scored: the TRAINING_ONLY fields off (commands from the full
+        ranges, eq. 20's tilt indicator, no pushes), then `changes`."""
+        return replace(self, **{**self.TRAINING_ONLY, **changes})
 
     def __post_init__(self) -> None:
         # YAML and JSON give lists: store the tuple fields as tuples, so that a config read
@@ -141,6 +164,15 @@ class TaskConfig:
             raise ValueError(f'foot_lift_height must be >= 0, got {self.foot_lift_height}')
         if self.stride_gain < 0.0:
             raise ValueError(f'stride_gain must be >= 0, got {self.stride_gain}')
+        if not (math.isfinite(self.push_interval) and self.push_interval >= 0.0):
+            raise ValueError('push_interval must be a finite time >= 0 (s; 0 = no pushes), '
+                             f'got {self.push_interval!r}')
+        if not (math.isfinite(self.push_velocity) and self.push_velocity >= 0.0):
+            raise ValueError('push_velocity must be a finite speed >= 0 (m/s), '
+                             f'got {self.push_velocity!r}')
+        if (self.push_interval > 0.0) != (self.push_velocity > 0.0):
+            raise ValueError('pushes need both push_interval > 0 and push_velocity > 0 '
+                             f'(got {self.push_interval!r} s and {self.push_velocity!r} m/s)')
         if not 0.0 <= self.command_focus_fraction <= 1.0:
             raise ValueError('command_focus_fraction must be in [0, 1], '
                              f'got {self.command_focus_fraction}')

@@ -61,6 +61,10 @@ class LocomotionEnv(VecEnv):
         self.com = CenterOfMass(self.spec)
         self._seed = seed
         self._rng = np.random.default_rng(seed)
+        # training pushes (TaskConfig.push_interval): per-step probability Δt/T, or 0 (off)
+        dt = self.spec.timestep * self.spec.substeps
+        self._push_prob = (min(1.0, dt / self.config.push_interval)
+                           if self.config.push_interval > 0.0 else 0.0)
         n, k = self.num_envs, self.num_costs
         # per-episode command [v_x m/s, v_y m/s, ω_z rad/s], (N, 3)
         self._cmd_lo = np.array([self.spec.command_ranges[c][0] for c in COMMAND_KEYS])
@@ -167,6 +171,8 @@ class LocomotionEnv(VecEnv):
         """One control step for every env; actions (N, n) in [−1, 1] (ValueError otherwise)."""
         a = check_actions(actions, self.num_envs, self.act_dim)
         fleet, ctrl, spec = self.fleet, self.controller, self.spec
+        if self._push_prob > 0.0:
+            self._push()
         # a → filtered → q* (joint targets), at the time of s
         fleet.step(ctrl.action_to_target(a, fleet.time, validate=False), validate=False)
         state = fleet.state()
@@ -222,6 +228,18 @@ class LocomotionEnv(VecEnv):
         self._last_obs = obs.copy()
         return StepResult(obs=obs, reward=r, costs=c, terminated=np.zeros_like(truncated),
                           truncated=truncated, final_obs=final_obs, info=info)
+
+    def _push(self) -> None:
+        """Training pushes (TaskConfig.push_interval, push_velocity): each standing robot is
+        pushed with probability Δt/T; a push adds Δv ~ U(−p, p)² to its base's horizontal
+        world velocity (the free joint's qvel[0:2]) before this step's physics, so s' shows
+        it and s did not."""
+        hit = np.flatnonzero((self._rng.random(self.num_envs) < self._push_prob)
+                             & ~self.fleet.fallen)
+        if hit.size:
+            p = self.config.push_velocity
+            qvel = self.fleet.qvel
+            qvel[hit, 0:2] += self._rng.uniform(-p, p, size=(hit.size, 2))
 
     def close(self) -> None:
         close = getattr(self.fleet, 'close', None)

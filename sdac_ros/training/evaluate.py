@@ -61,9 +61,8 @@ def evaluate(act: Callable[[np.ndarray], np.ndarray], robot: str = 'mini_cheetah
     from sdac_ros.task import LocomotionEnv, TaskConfig
 
     # commands from the robot's full ranges, whatever the training focused on; eq. 20's
-    # tilt indicator, whatever training surrogate the policy was trained with
-    task_cfg = TaskConfig(**{**(task_overrides or {}), 'episode_length': steps,
-                             'command_focus_fraction': 0.0, 'tilt_cost_ramp_deg': 0.0})
+    # tilt indicator, whatever training surrogate the policy was trained with; no pushes
+    task_cfg = TaskConfig(**(task_overrides or {})).for_evaluation(episode_length=steps)
     env = LocomotionEnv(robot=robot, num_envs=episodes, config=task_cfg, seed=seed,
                         num_threads=num_threads)
     try:

@@ -196,6 +196,16 @@ _TASK_NOTES = {
     'command_focus_fraction': '{command_focus_fraction} of the training episodes draw their '
                               'command from {command_focus_ranges} (training distribution '
                               'only; the evaluation uses the full ranges)',
+    'stride_gain': 'command-driven stride g = {stride_gain} in the reference (a deviation from '
+                   'the paper\'s task)',
+    'placement_gains': 'swing-leg placement term [c_d, k_vy, k_φ] = {placement_gains} in the '
+                       'reference (a deviation from the paper\'s task)',
+    'tilt_cost_ramp_deg': 'graded tilt cost in training, a ramp {tilt_cost_ramp_deg}° wide '
+                          'below the threshold (a training surrogate; the evaluation scores '
+                          'eq. 20\'s indicator)',
+    'push_interval': 'training pushes: every {push_interval} s on average the base\'s '
+                     'horizontal velocity changes by U(-{push_velocity}, {push_velocity}) m/s '
+                     'per axis (training distribution only; the evaluation never pushes)',
 }
 
 

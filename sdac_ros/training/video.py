@@ -32,7 +32,8 @@ def render_policy(policy, robot: str, out: Path, width: int = 320, height: int =
 
     total_steps = 0
     env = LocomotionEnv(robot=robot, num_envs=1, seed=seed,
-                        config=TaskConfig(**{**(task_overrides or {}), 'episode_length': 10 ** 6}))
+                        config=TaskConfig(**(task_overrides or {})).for_evaluation(
+                            episode_length=10 ** 6))   # the task as scored: no pushes
     model = env.fleet.model
     data = mujoco.MjData(model)
     renderer = mujoco.Renderer(model, height=height, width=width)
