@@ -56,9 +56,8 @@ def speeds(policy: Policy, commands: list[float], n: int, steps: int, seed: int,
            task_set: dict) -> list[tuple[float, float | None, int]]:
     """Prints the speed table; returns its rows (command, mean v_x of the standing robots or
     None when all fell, robots fallen)."""
-    # as sdac-eval runs them: no training pushes
-    cfg = _task(policy, steps, task_set, resample_commands=False, push_interval=0.0,
-                push_velocity=0.0)
+    # as sdac-eval runs them: the task as scored (no training pushes)
+    cfg = _task(policy, steps, task_set, resample_commands=False).for_evaluation()
     env = LocomotionEnv(policy.info['robot'], num_envs=n * len(commands), config=cfg, seed=seed)
     try:
         env.reset(seed=seed)
