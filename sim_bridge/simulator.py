@@ -24,6 +24,10 @@ Foot contacts and actuator torques come from sensors that the fleet adds to the 
 (a contact sensor per foot geom against the world body, i.e. the ground, and an actuator-force
 sensor per actuator), so the model files stay plain robot descriptions.
 
+An optional torque on the base body (`Fleet.step(..., base_torque=)`, world axes, held for
+the control step) is an external harness, e.g. the task's training assist
+(TaskConfig.assist_gains); MuJoCo applies it as xfrc_applied.
+
 Falls: after every control step a robot whose base z axis points down (angle to the world z
 axis > 90°) or whose base is below `spec.fall_height` is marked `fallen` (latched until reset)
 and is frozen: it is not stepped any more and its state (time included) stays constant.
@@ -167,6 +171,9 @@ class Fleet:
         self._torque_adr = np.array(
             [m.sensor_adr[sid[f'{SENSOR_PREFIX}torque_{i}']] for i in range(m.nu)])
         self._lo, self._hi = lo, hi
+        self._base_bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, spec.base_body)
+        if self._base_bid < 0:
+            raise ValueError(f'{spec.name}: base body {spec.base_body!r} is not in the model')
         self._couplings = JointCouplings(m, spec.joint_names)  # e.g. Cassie's coupled tarsus
 
         # per-robot arrays
@@ -200,6 +207,10 @@ class Fleet:
             self._r_sens = np.zeros((N, self._substeps, m.nsensordata))
             self._r_ctrl = np.zeros((N, self._substeps, m.nu))
             self._r_s0 = np.zeros((N, self._nstate))
+            # controls with the base torque: ctrl then xfrc_applied (nbody × 6) per substep
+            self._x_spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED)
+            self._r_ctrlx = None            # (N, substeps, nu + 6·nbody), made on first use
+        self._torque = np.zeros((N, 3))     # base torque of the current step, world axes, N m
         self.reset()
 
     # ------------------------------------------------------------------ properties
@@ -293,6 +304,7 @@ class Fleet:
         for i in idx:
             mujoco.mj_setState(m, d, self._S[i], _FULL)
             d.ctrl[:] = self._ctrl[i]
+            d.xfrc_applied[self._base_bid, 3:6] = 0.0
             mujoco.mj_forward(m, d)
             self._SD[i] = d.sensordata
 
@@ -323,15 +335,28 @@ class Fleet:
             raise ValueError(f'q_target contains NaN or inf (robots {bad.tolist()})')
         return q
 
-    def step(self, q_target, validate: bool = True) -> None:
+    def step(self, q_target, validate: bool = True, base_torque=None) -> None:
         """One control step: substeps × timestep of physics towards constant joint targets.
 
         q_target: (N, n) joint targets, rad, clipped to [q_lower, q_upper]. Fallen robots are
         not stepped (their targets are ignored). validate=False skips `check_targets` for a
         caller whose targets are a finite float64 (N, n) array by construction (the task's
         `action_to_target` of validated actions).
+        base_torque: (N, 3) torque on the base body in world axes, N m, held constant over
+        the control step (an external harness), or None for none.
         """
         q = self.check_targets(q_target) if validate else q_target
+        use_torque = base_torque is not None
+        if use_torque:
+            tau = np.asarray(base_torque, dtype=np.float64)
+            if tau.shape != (self.num_envs, 3):
+                raise ValueError(f'base_torque must have shape ({self.num_envs}, 3), '
+                                 f'got {tau.shape}')
+            if not np.all(np.isfinite(tau)):
+                raise ValueError('base_torque contains NaN or inf')
+            self._torque[:] = tau
+        else:
+            self._torque[:] = 0.0
         self.unstable[:] = False
         if not self.fallen.any():                # common case: every robot steps
             active = self._all
@@ -344,7 +369,7 @@ class Fleet:
         if self.backend == 'loop':
             bad = self._step_loop(active)
         else:
-            bad = self._step_rollout(active)
+            bad = self._step_rollout(active, use_torque)
         self._post_step(active, bad)
 
     def _run_chunk(self, d: mujoco.MjData, envs: np.ndarray, bad: np.ndarray) -> None:
@@ -355,6 +380,7 @@ class Fleet:
             mujoco.mj_setState(m, d, S[i], _FULL)
             d.qacc_warmstart[:] = W[i]
             d.ctrl[:] = ctrl[i]
+            d.xfrc_applied[self._base_bid, 3:6] = self._torque[i]
             before = sum(warn[w].number for w in _BAD_WARNINGS)
             mujoco.mj_step(m, d, nsub)
             if sum(warn[w].number for w in _BAD_WARNINGS) != before:
@@ -376,7 +402,7 @@ class Fleet:
             f.result()
         return bad
 
-    def _step_rollout(self, active: np.ndarray) -> np.ndarray:
+    def _step_rollout(self, active: np.ndarray, use_torque: bool = False) -> np.ndarray:
         k = active.size
         if k == 1:
             return self._step_one_as_rollout(int(active[0]))
@@ -388,10 +414,21 @@ class Fleet:
             s0 = self._r_s0[:k]
             np.take(self._S, active, axis=0, out=s0)
             ctrl[:] = self._ctrl[active, None, :]
+        spec = int(mujoco.mjtState.mjSTATE_CTRL)
+        if use_torque:                           # ctrl, then xfrc_applied (zeros but the base)
+            m = self.model
+            if self._r_ctrlx is None:
+                self._r_ctrlx = np.zeros((self.num_envs, self._substeps, m.nu + 6 * m.nbody))
+            cx = self._r_ctrlx[:k]
+            cx[:, :, :m.nu] = ctrl
+            a = m.nu + 6 * self._base_bid + 3
+            cx[:, :, a:a + 3] = self._torque[active, None, :]
+            ctrl, spec = cx, self._x_spec
         # MuJoCo resets a bad state (time back to 0) and the rollout stops: time tells
         expected = s0[:, 0] + self._substeps * self.spec.timestep
-        self._rollout.rollout(self._models[:k], self._datas, s0, ctrl, nstep=self._substeps,
-                              state=st, sensordata=sens, skip_checks=True)
+        self._rollout.rollout(self._models[:k], self._datas, s0, ctrl, control_spec=spec,
+                              nstep=self._substeps, state=st, sensordata=sens,
+                              skip_checks=True)
         if k == self.num_envs:
             np.copyto(self._S, st[:, -1])
             np.copyto(self._SD, sens[:, -1])
@@ -416,6 +453,7 @@ class Fleet:
         mujoco.mj_setState(m, d, self._S[i], _FULL)
         d.qacc_warmstart[:] = 0.0
         d.ctrl[:] = self._ctrl[i]
+        d.xfrc_applied[self._base_bid, 3:6] = self._torque[i]
         mujoco.mj_step(m, d, self._substeps)
         mujoco.mj_getState(m, d, self._S[i], _FULL)
         self._SD[i] = d.sensordata

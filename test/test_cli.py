@@ -95,6 +95,8 @@ def test_card_names_each_task_deviation():
     assert any('every 2.0 s' in l and 'U(-0.15, 0.15)' in l and 'never pushes' in l
                for l in lines)
     assert any('10.0°' in l and "eq. 20's indicator" in l for l in lines)
+    lines = _task_lines({'assist_gains': [800.0, 80.0], 'assist_anneal_steps': 400000})
+    assert len(lines) == 1 and '[800.0, 80.0]' in lines[0] and '400000 steps' in lines[0]
 
 
 def test_ship_a_kept_policy_file_of_the_run(run_dir, tmp_path):

@@ -286,3 +286,52 @@ def test_one_robot_steps_as_the_rollout_does(name):
             break
     one.close()
     two.close()
+
+
+@pytest.mark.parametrize('backend', BACKENDS)
+def test_base_torque_turns_the_base_and_is_not_kept(backend):
+    """base_torque (world axes) acts on the base for that control step only: a torque about
+    +y pitches the base about +y; a zero torque and None step the same physics; the step
+    after a torque has no torque left in it (the MjData are shared between robots)."""
+    name = 'cassie'
+
+    def fleet():
+        return Fleet(name, num_envs=2, seed=0, backend=backend)
+
+    kick = np.array([[0.0, 200.0, 0.0], [0.0, 0.0, 0.0]])
+    pushed, plain, zero = fleet(), fleet(), fleet()
+    for _ in range(5):
+        pushed.step(_stand(pushed), base_torque=kick)
+        plain.step(_stand(plain))
+        zero.step(_stand(zero), base_torque=np.zeros((2, 3)))
+    np.testing.assert_array_equal(zero._S, plain._S)
+    # pitch rate about world +y, robot 0 (torque) against robot 1 (none)
+    assert pushed.qvel[0, 4] > 0.3 and abs(plain.qvel[0, 4]) < 0.05
+    np.testing.assert_array_equal(pushed._S[1], plain._S[1])     # no torque on robot 1
+    # after the torque: the same step from the same state, with and without history
+    fresh = fleet()
+    fresh.set_state(pushed.qpos.copy(), pushed.qvel.copy())
+    pushed._W[:] = 0.0                                            # same warm start
+    pushed.step(_stand(pushed))
+    fresh.step(_stand(fresh))
+    np.testing.assert_array_equal(pushed.qpos, fresh.qpos)
+
+
+def test_base_torque_one_robot_is_the_rollout_bit_for_bit():
+    one = Fleet('cassie', num_envs=1, seed=0, backend='rollout')
+    two = Fleet('cassie', num_envs=2, seed=0, backend='rollout')
+    two.set_state(np.repeat(one.qpos, 2, axis=0), np.repeat(one.qvel, 2, axis=0))
+    one.set_state(one.qpos.copy(), one.qvel.copy())
+    tau = np.array([30.0, -50.0, 5.0])
+    for _ in range(10):
+        one.step(_stand(one), base_torque=tau[None])
+        two.step(_stand(two), base_torque=np.stack([tau, np.zeros(3)]))
+        np.testing.assert_array_equal(one._S[0], two._S[0])
+
+
+def test_bad_base_torque_raises():
+    fleet = Fleet('cassie', num_envs=2, seed=0)
+    with pytest.raises(ValueError, match='base_torque must have shape'):
+        fleet.step(_stand(fleet), base_torque=np.zeros(3))
+    with pytest.raises(ValueError, match='NaN or inf'):
+        fleet.step(_stand(fleet), base_torque=np.full((2, 3), np.nan))

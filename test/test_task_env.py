@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sdac_ros.envs.base import VecEnv
-from sdac_ros.task import LocomotionEnv, TaskConfig
+from sdac_ros.task import LocomotionEnv, TaskConfig, tilt_cos
 from sim_bridge.robot import known_robots
 
 ROBOTS = known_robots()
@@ -343,3 +343,82 @@ def test_for_evaluation_turns_the_training_only_choices_off():
             ev.command_focus_fraction) == (0.0, 0.0, 0.0, 0.0)
     assert ev.episode_length == 77 and ev.foot_lift_height == 0.02    # the task itself kept
     assert set(TaskConfig.TRAINING_ONLY) <= set(TaskConfig().__dict__)
+
+
+def _tilted(env, i, axis, deg):
+    """Robot i's base turned by `deg` about the world axis `axis` (0 = x, 1 = y)."""
+    qpos = env.fleet.qpos.copy()
+    half = np.radians(deg) / 2
+    qpos[i, 3:7] = (np.cos(half), 0.0, 0.0, 0.0)
+    qpos[i, 4 + axis] = np.sin(half)
+    return qpos
+
+
+def test_assist_torque_turns_the_base_back_upright():
+    """τ = s·(k_p·(z_b × ẑ) − k_d·ω_h): about −y for a base pitched about +y, about −x for
+    one rolled about +x, |τ| = s·k_p·sin θ at rest; damping against the world angular
+    velocity; no yaw torque; scale 0 or zero gains: none."""
+    cfg = TaskConfig(assist_gains=(400.0, 40.0))
+    env = LocomotionEnv('cassie', num_envs=3, seed=0, config=cfg)
+    try:
+        qpos = _tilted(env, 1, 1, 10.0)
+        qpos[2] = _tilted(env, 2, 0, 10.0)[2]
+        qvel = np.zeros_like(env.fleet.qvel)
+        qvel[0, 3:6] = (1.0, 0.0, 2.0)                     # robot 0 upright, turning
+        env.fleet.set_state(qpos, qvel)
+        tau = env._assist_torque()
+        s10 = 400.0 * np.sin(np.radians(10.0))
+        np.testing.assert_allclose(tau, [[-40.0, 0, 0], [0, -s10, 0], [-s10, 0, 0]], atol=1e-9)
+        env.assist_scale = 0.5
+        np.testing.assert_allclose(env._assist_torque(), 0.5 * tau)
+        env.assist_scale = 0.0
+        assert env._assist_torque() is None
+    finally:
+        env.close()
+    plain = LocomotionEnv('cassie', num_envs=1, seed=0)
+    assert plain._assist_torque() is None
+    plain.close()
+
+
+def test_assist_damps_a_kicked_robot():
+    def max_tilt(gains):
+        env = LocomotionEnv('cassie', num_envs=2, seed=0,
+                            config=TaskConfig(episode_length=200, assist_gains=gains))
+        try:
+            env.reset(seed=0)
+            qvel = env.fleet.qvel.copy()
+            qvel[:, 4] = 2.0                               # pitch rate kick, rad/s
+            env.fleet.set_state(env.fleet.qpos.copy(), qvel)
+            tilt = 0.0
+            for _ in range(50):
+                env.step(np.zeros((2, env.act_dim)))
+                cos = tilt_cos(env.last_state.base_quat)
+                tilt = max(tilt, float(np.arccos(np.clip(cos, -1, 1)).max()))
+        finally:
+            env.close()
+        return tilt
+    assert max_tilt((800.0, 80.0)) < 0.7 * max_tilt((0.0, 0.0))
+
+
+def test_evaluation_never_assists():
+    from sdac_ros.training.evaluate import evaluate
+
+    act = lambda o: np.zeros((o.shape[0], 10))  # noqa: E731
+    assist = {'assist_gains': [800.0, 80.0]}
+    res = evaluate(act, robot='cassie', episodes=2, steps=30, seed=1, task_overrides=assist)
+    plain = evaluate(act, robot='cassie', episodes=2, steps=30, seed=1)
+    assert res.rms_vx == plain.rms_vx and res.cost_rates == plain.cost_rates
+
+
+def test_assist_schedule_and_bad_settings():
+    cfg = TaskConfig(assist_gains=(100.0, 10.0), assist_anneal_steps=1000)
+    assert [cfg.assist_scale(t) for t in (0, 250, 1000, 5000)] == [1.0, 0.75, 0.0, 0.0]
+    assert TaskConfig(assist_gains=(100.0, 0.0)).assist_scale(10 ** 9) == 1.0   # A = 0: kept
+    assert TaskConfig(assist_gains=[1.0, 2.0]).assist_gains == (1.0, 2.0)       # from YAML
+    assert cfg.for_evaluation().assist_gains == (0.0, 0.0)
+    for bad in ((1.0,), (-1.0, 0.0), (float('nan'), 0.0)):
+        with pytest.raises(ValueError, match='assist_gains'):
+            TaskConfig(assist_gains=bad)
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match='assist_anneal_steps'):
+            TaskConfig(assist_anneal_steps=bad)

@@ -534,3 +534,27 @@ def test_bad_log_std_max_schedule_is_named(tmp_path):
             TrainConfig(log_std_max_schedule=bad)
     with pytest.raises(ValueError, match='log_std_min'):
         Trainer(tiny(tmp_path / 'low', 400, log_std_max_schedule={200: -30.0}))
+
+
+def test_assist_is_removed_on_schedule_and_a_resumed_run_follows_it(tmp_path):
+    """task.assist_anneal_steps A: each round runs at s = max(0, 1 − steps/A) (logged as
+    assist_scale), and a run stopped halfway and resumed ends where the straight one does."""
+    round_steps = 4 * 50
+    task = {'episode_length': 50, 'assist_gains': [40.0, 4.0], 'assist_anneal_steps': 400}
+
+    def cfg(d, total, resume):
+        c = tiny(tmp_path / d, total, resume=resume)
+        c.task = dict(task)
+        return c
+
+    straight = Trainer(cfg('a', 4 * round_steps, False))
+    rows = run(straight)
+    assert [r['assist_scale'] for r in rows] == [1.0, 0.5, 0.0, 0.0]
+    run(Trainer(cfg('b', 2 * round_steps, False)))
+    resumed = Trainer(cfg('b', 4 * round_steps, True))
+    rows_b = run(resumed)
+    assert [r['assist_scale'] for r in rows_b] == [0.0, 0.0]
+    torch.testing.assert_close(actor_params(resumed), actor_params(straight),
+                               rtol=1e-5, atol=1e-6)
+    plain = Trainer(tiny(tmp_path / 'c', round_steps, resume=False))
+    assert 'assist_scale' not in run(plain)[0]

@@ -124,6 +124,22 @@ class TaskConfig:
     push_velocity: float = 0.0
     """p, m/s: the half-width of each push's uniform velocity change (see push_interval)."""
 
+    assist_gains: tuple[float, float] = (0.0, 0.0)
+    """(k_p N m/rad, k_d N m s/rad) of a training harness on the base (0, 0 = off, the
+    paper): a torque τ = s·(k_p·(z_b × ẑ) − k_d·ω_h) on the base body in world axes, held over
+    each control step. z_b is the base z axis in the world (|z_b × ẑ| = sin θ, θ the tilt:
+    τ turns the base back upright, never about the yaw axis), ω_h the horizontal part of
+    the base's world angular velocity, s the assist scale (see assist_anneal_steps). The
+    virtual-assistant curriculum of Yu, Turk & Liu (2018, "Learning symmetric and low-energy
+    locomotion"): a biped whose balance is held up can explore striding gaits without
+    falling, and as s falls to 0 the policy takes the balance over. A training-distribution
+    choice only: the evaluation, the video and the bridge node never assist; the reward,
+    costs and SDAC are unchanged. Local collector only (topic-mode training: none)."""
+
+    assist_anneal_steps: int = 0
+    """The trainer sets s = max(0, 1 − t/A) at each round, t its env steps so far, A this
+    (0 = s stays 1: the harness is never removed). See assist_gains."""
+
     command_focus_fraction: float = 0.0
     """Fraction of the training episodes whose command is drawn uniformly from
     `command_focus_ranges` instead of the robot's full command ranges (0 = off, the paper).
@@ -137,12 +153,20 @@ class TaskConfig:
     #: training-distribution choices and training surrogates, with the values that turn
     #: them off: evaluations, videos and run analyses score the task without them
     TRAINING_ONLY = {'command_focus_fraction': 0.0, 'tilt_cost_ramp_deg': 0.0,
-                     'push_interval': 0.0, 'push_velocity': 0.0}
+                     'push_interval': 0.0, 'push_velocity': 0.0,
+                     'assist_gains': (0.0, 0.0), 'assist_anneal_steps': 0}
 
     def for_evaluation(self, **changes) -> 'TaskConfig':
         """This task as it is scored: the TRAINING_ONLY fields off (commands from the full
-        ranges, eq. 20's tilt indicator, no pushes), then `changes`."""
+        ranges, eq. 20's tilt indicator, no pushes, no assist), then `changes`."""
         return replace(self, **{**self.TRAINING_ONLY, **changes})
+
+    def assist_scale(self, steps: int) -> float:
+        """s of the training assist after `steps` env steps: max(0, 1 − steps/A), or 1 for
+        A = assist_anneal_steps = 0 (see assist_gains)."""
+        if self.assist_anneal_steps <= 0:
+            return 1.0
+        return max(0.0, 1.0 - steps / self.assist_anneal_steps)
 
     def __post_init__(self) -> None:
         # YAML and JSON give lists: store the tuple fields as tuples, so that a config read
@@ -173,6 +197,15 @@ class TaskConfig:
         if (self.push_interval > 0.0) != (self.push_velocity > 0.0):
             raise ValueError('pushes need both push_interval > 0 and push_velocity > 0 '
                              f'(got {self.push_interval!r} s and {self.push_velocity!r} m/s)')
+        if len(self.assist_gains) != 2 or not all(
+                math.isfinite(float(k)) and float(k) >= 0.0 for k in self.assist_gains):
+            raise ValueError('assist_gains needs 2 finite values >= 0 (k_p N m/rad, '
+                             f'k_d N m s/rad), got {self.assist_gains!r}')
+        if (isinstance(self.assist_anneal_steps, bool)
+                or not isinstance(self.assist_anneal_steps, int)
+                or self.assist_anneal_steps < 0):
+            raise ValueError('assist_anneal_steps must be an integer >= 0 (env steps; '
+                             f'0 = never removed), got {self.assist_anneal_steps!r}')
         if not 0.0 <= self.command_focus_fraction <= 1.0:
             raise ValueError('command_focus_fraction must be in [0, 1], '
                              f'got {self.command_focus_fraction}')
@@ -212,4 +245,4 @@ class TaskConfig:
 
 #: TaskConfig fields held as tuples
 _TUPLE_FIELDS = ('cost_limits', 'attitude_gains', 'ankle_gains', 'placement_gains',
-                 'fixed_command')
+                 'assist_gains', 'fixed_command')

@@ -65,6 +65,9 @@ class LocomotionEnv(VecEnv):
         dt = self.spec.timestep * self.spec.substeps
         self._push_prob = (min(1.0, dt / self.config.push_interval)
                            if self.config.push_interval > 0.0 else 0.0)
+        #: training assist scale s in [0, 1] (TaskConfig.assist_gains); the trainer sets it
+        self.assist_scale = 1.0
+        self._assisted = any(g > 0.0 for g in self.config.assist_gains)
         n, k = self.num_envs, self.num_costs
         # per-episode command [v_x m/s, v_y m/s, ω_z rad/s], (N, 3)
         self._cmd_lo = np.array([self.spec.command_ranges[c][0] for c in COMMAND_KEYS])
@@ -174,7 +177,8 @@ class LocomotionEnv(VecEnv):
         if self._push_prob > 0.0:
             self._push()
         # a → filtered → q* (joint targets), at the time of s
-        fleet.step(ctrl.action_to_target(a, fleet.time, validate=False), validate=False)
+        fleet.step(ctrl.action_to_target(a, fleet.time, validate=False), validate=False,
+                   base_torque=self._assist_torque())
         state = fleet.state()
         self.last_state = state                         # s' (before any auto-reset)
         t = fleet.time                                  # (N,) s, gait clock of s'
@@ -240,6 +244,29 @@ class LocomotionEnv(VecEnv):
             p = self.config.push_velocity
             qvel = self.fleet.qvel
             qvel[hit, 0:2] += self._rng.uniform(-p, p, size=(hit.size, 2))
+
+    def _assist_torque(self) -> np.ndarray | None:
+        """The training harness (TaskConfig.assist_gains) for this step, (N, 3) world axes,
+        N m, or None when it is off: τ = s·(k_p·(z_b × ẑ) − k_d·ω_h).
+
+        With the base quaternion (w, x, y, z), R's first two rows are
+        (1 − 2(y² + z²), 2(xy − wz), 2(xz + wy)) and (2(xy + wz), 1 − 2(x² + z²), 2(yz − wx));
+        z_b = R's last column, so z_b × ẑ = (z_b,y, −z_b,x, 0), and ω_h = those two rows times
+        ω_b, the free joint's angular velocity in base axes."""
+        s = float(self.assist_scale)
+        if not self._assisted or s <= 0.0:
+            return None
+        k_p, k_d = self.config.assist_gains
+        qpos, qvel = self.fleet.qpos, self.fleet.qvel
+        w, x, y, z = qpos[:, 3], qpos[:, 4], qpos[:, 5], qpos[:, 6]
+        zb_x, zb_y = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x)
+        o1, o2, o3 = qvel[:, 3], qvel[:, 4], qvel[:, 5]
+        wx = (1.0 - 2.0 * (y * y + z * z)) * o1 + 2.0 * (x * y - w * z) * o2 + zb_x * o3
+        wy = 2.0 * (x * y + w * z) * o1 + (1.0 - 2.0 * (x * x + z * z)) * o2 + zb_y * o3
+        tau = np.zeros((self.num_envs, 3))
+        tau[:, 0] = s * (k_p * zb_y - k_d * wx)
+        tau[:, 1] = s * (-k_p * zb_x - k_d * wy)
+        return tau
 
     def close(self) -> None:
         close = getattr(self.fleet, 'close', None)

@@ -206,6 +206,9 @@ _TASK_NOTES = {
     'push_interval': 'training pushes: every {push_interval} s on average the base\'s '
                      'horizontal velocity changes by U(-{push_velocity}, {push_velocity}) m/s '
                      'per axis (training distribution only; the evaluation never pushes)',
+    'assist_gains': 'training assist: a harness torque on the base, [k_p, k_d] = '
+                    '{assist_gains}, scaled from 1 to 0 over the first {assist_anneal_steps} '
+                    'steps (0: never removed; training only, the evaluation never assists)',
 }
 
 

@@ -393,6 +393,7 @@ class Trainer:
         while self.steps < self.cfg.total_steps:
             t_round = time.perf_counter()
             self._apply_log_std_schedule()
+            env.assist_scale = self.task_cfg.assist_scale(self.steps)   # TaskConfig.assist_gains
             obs = env.reset(seed=self.round_seed)
             ep_reward = np.zeros(n)
             ep_costs = np.zeros((n, env.num_costs))
@@ -421,6 +422,8 @@ class Trainer:
                    'time': round(self.elapsed, 1),
                    'reward_per_step': float(ep_reward.mean() / ep_len),
                    'fall_rate': float(ep_fallen.mean())}
+            if env._assisted:
+                row['assist_scale'] = env.assist_scale
             for name, rate in zip(env.cost_names, ep_costs.mean(axis=0) / ep_len):
                 row[f'cost_{name}'] = float(rate)
             if pending:
