@@ -134,7 +134,11 @@ class TaskConfig:
     locomotion"): a biped whose balance is held up can explore striding gaits without
     falling, and as s falls to 0 the policy takes the balance over. A training-distribution
     choice only: the evaluation, the video and the bridge node never assist; the reward,
-    costs and SDAC are unchanged. Local collector only (topic-mode training: none)."""
+    costs and SDAC are unchanged. Local collector only (topic-mode training: none).
+    Stability: τ is computed once per control step and held for its Δt = 20 ms, an explicit
+    feedback on the base, so k_d·Δt must stay well below the base's effective inertia about
+    its tilt axes. Cassie: (800, 80) is stable, (1600, 160) diverges within 0.2 s (the
+    fleet then resets the robots with an 'unstable physics' warning)."""
 
     assist_anneal_steps: int = 0
     """The trainer sets s = max(0, 1 − t/A) at each round, t its env steps so far, A this
