@@ -558,3 +558,41 @@ def test_assist_is_removed_on_schedule_and_a_resumed_run_follows_it(tmp_path):
                                rtol=1e-5, atol=1e-6)
     plain = Trainer(tiny(tmp_path / 'c', round_steps, resume=False))
     assert 'assist_scale' not in run(plain)[0]
+
+
+def test_gated_assist_goes_down_only_while_the_fleet_stays_up(tmp_path, monkeypatch):
+    """task.assist_fall_target f: after a round in which at most f of the episodes fell s
+    drops by Δ = round steps / A, after one with more falls it rises by Δ; s is part of the
+    checkpoint, so a resumed run goes on from it."""
+    from sdac_ros.task import TaskConfig
+    cfg = TaskConfig(assist_gains=(40.0, 4.0), assist_anneal_steps=800, assist_fall_target=0.1)
+    assert cfg.next_assist_scale(1.0, 200, 0.0) == 0.75
+    assert cfg.next_assist_scale(0.5, 200, 0.5) == 0.75
+    assert cfg.next_assist_scale(0.1, 200, 0.1) == 0.0 and cfg.next_assist_scale(1.0, 200, 1) == 1
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ValueError, match='assist_fall_target'):
+            TaskConfig(assist_fall_target=bad)
+    with pytest.raises(ValueError, match='needs assist_anneal_steps'):
+        TaskConfig(assist_gains=(1.0, 0.0), assist_fall_target=0.1)
+    task = {'episode_length': 50, 'assist_gains': [40.0, 4.0], 'assist_anneal_steps': 800,
+            'assist_fall_target': 0.1}
+
+    def trainer(total, resume):
+        c = tiny(tmp_path / 'g', total, resume=resume)
+        c.task = dict(task)
+        return Trainer(c)
+
+    rows = run(trainer(3 * 200, False))
+    assert [r['assist_scale'] for r in rows] == [1.0, 0.75, 0.5]    # nobody falls: down
+    resumed = trainer(4 * 200, True)
+    assert resumed.assist_scale == 0.25
+    # a round where the whole fleet falls raises s again
+    real_step = resumed.env.step
+
+    def falling_step(actions):
+        res = real_step(actions)
+        res.info['fallen'][:] = True
+        return res
+    monkeypatch.setattr(resumed.env, 'step', falling_step)
+    assert [r['assist_scale'] for r in run(resumed)] == [0.25]
+    assert resumed.assist_scale == 0.5

@@ -144,6 +144,14 @@ class TaskConfig:
     """The trainer sets s = max(0, 1 − t/A) at each round, t its env steps so far, A this
     (0 = s stays 1: the harness is never removed). See assist_gains."""
 
+    assist_fall_target: float = 0.0
+    """0 = the linear schedule above. f > 0: a gated schedule instead, s starting at 1;
+    after each training round the trainer lowers s by Δ = (the round's env steps)/A when at
+    most a share f of the round's episodes fell, and raises it by Δ otherwise (s in [0, 1];
+    kept in the checkpoint). So s falls at most as fast as the linear schedule, and only while
+    the policy keeps its fleet up with less help (the curriculum of Yu et al. advances on the
+    policy's performance too). Needs assist_anneal_steps > 0."""
+
     command_focus_fraction: float = 0.0
     """Fraction of the training episodes whose command is drawn uniformly from
     `command_focus_ranges` instead of the robot's full command ranges (0 = off, the paper).
@@ -158,7 +166,8 @@ class TaskConfig:
     #: them off: evaluations, videos and run analyses score the task without them
     TRAINING_ONLY = {'command_focus_fraction': 0.0, 'tilt_cost_ramp_deg': 0.0,
                      'push_interval': 0.0, 'push_velocity': 0.0,
-                     'assist_gains': (0.0, 0.0), 'assist_anneal_steps': 0}
+                     'assist_gains': (0.0, 0.0), 'assist_anneal_steps': 0,
+                     'assist_fall_target': 0.0}
 
     def for_evaluation(self, **changes) -> 'TaskConfig':
         """This task as it is scored: the TRAINING_ONLY fields off (commands from the full
@@ -171,6 +180,14 @@ class TaskConfig:
         if self.assist_anneal_steps <= 0:
             return 1.0
         return max(0.0, 1.0 - steps / self.assist_anneal_steps)
+
+    def next_assist_scale(self, scale: float, round_steps: int, fall_share: float) -> float:
+        """s after a training round of `round_steps` env steps in which a share `fall_share`
+        of the episodes fell, under the gated schedule (assist_fall_target > 0): s ∓ Δ with
+        Δ = round_steps / assist_anneal_steps, lowered when fall_share ≤ the target."""
+        delta = round_steps / self.assist_anneal_steps
+        step = -delta if fall_share <= self.assist_fall_target else delta
+        return min(1.0, max(0.0, scale + step))
 
     def __post_init__(self) -> None:
         # YAML and JSON give lists: store the tuple fields as tuples, so that a config read
@@ -210,6 +227,12 @@ class TaskConfig:
                 or self.assist_anneal_steps < 0):
             raise ValueError('assist_anneal_steps must be an integer >= 0 (env steps; '
                              f'0 = never removed), got {self.assist_anneal_steps!r}')
+        if not 0.0 <= self.assist_fall_target <= 1.0:
+            raise ValueError('assist_fall_target must be a share in [0, 1] (0 = the linear '
+                             f'schedule), got {self.assist_fall_target!r}')
+        if self.assist_fall_target > 0.0 and self.assist_anneal_steps <= 0:
+            raise ValueError('assist_fall_target > 0 needs assist_anneal_steps > 0 (the '
+                             'step of the gated schedule is round steps / assist_anneal_steps)')
         if not 0.0 <= self.command_focus_fraction <= 1.0:
             raise ValueError('command_focus_fraction must be in [0, 1], '
                              f'got {self.command_focus_fraction}')

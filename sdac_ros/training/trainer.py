@@ -189,6 +189,7 @@ class Trainer:
         self._actor_streams: dict[int, int] = {}
         self.lineage: list[dict] = []   # warm starts this run descends from (init_from)
         self.start_updates = 0          # the update count this run_dir started at (init_from)
+        self.assist_scale = 1.0         # training harness s of the gated schedule (task)
         self._topic_sums = np.zeros(1 + num_costs)   # reward and costs since the last update
         self._topic_count = 0
         self.cost_names = tuple(self.env.cost_names) if self.env is not None else COST_NAMES
@@ -329,6 +330,7 @@ class Trainer:
                            'elapsed': self.elapsed, 'history': self.history,
                            'actor_streams': {str(k): v for k, v in self._actor_streams.items()},
                            'lineage': self.lineage, 'start_updates': self.start_updates,
+                           'assist_scale': self.assist_scale,
                            'train_config': self.cfg.to_dict()})
 
     def _restore_trainer_state(self, text: str) -> None:
@@ -339,6 +341,7 @@ class Trainer:
         self._actor_streams = {int(k): int(v) for k, v in s.get('actor_streams', {}).items()}
         self.lineage = list(s.get('lineage', []))
         self.start_updates = int(s.get('start_updates', 0))
+        self.assist_scale = float(s.get('assist_scale', 1.0))
 
     def _apply_log_std_schedule(self) -> None:
         """The actor's log σ cap for the current step count (TrainConfig.log_std_max_schedule;
@@ -393,7 +396,10 @@ class Trainer:
         while self.steps < self.cfg.total_steps:
             t_round = time.perf_counter()
             self._apply_log_std_schedule()
-            env.assist_scale = self.task_cfg.assist_scale(self.steps)   # TaskConfig.assist_gains
+            # training harness (TaskConfig.assist_gains): linear or gated schedule
+            gated = self.task_cfg.assist_fall_target > 0.0
+            env.assist_scale = (self.assist_scale if gated
+                                else self.task_cfg.assist_scale(self.steps))
             obs = env.reset(seed=self.round_seed)
             ep_reward = np.zeros(n)
             ep_costs = np.zeros((n, env.num_costs))
@@ -424,6 +430,9 @@ class Trainer:
                    'fall_rate': float(ep_fallen.mean())}
             if env._assisted:
                 row['assist_scale'] = env.assist_scale
+                if gated:
+                    self.assist_scale = self.task_cfg.next_assist_scale(
+                        self.assist_scale, n * ep_len, row['fall_rate'])
             for name, rate in zip(env.cost_names, ep_costs.mean(axis=0) / ep_len):
                 row[f'cost_{name}'] = float(rate)
             if pending:
