@@ -67,7 +67,8 @@ class LocomotionEnv(VecEnv):
                            if self.config.push_interval > 0.0 else 0.0)
         #: training assist scale s in [0, 1] (TaskConfig.assist_gains); the trainer sets it
         self.assist_scale = 1.0
-        self._assisted = any(g > 0.0 for g in self.config.assist_gains)
+        #: whether this task has a training harness at all (nonzero assist_gains)
+        self.assisted = any(g > 0.0 for g in self.config.assist_gains)
         n, k = self.num_envs, self.num_costs
         # per-episode command [v_x m/s, v_y m/s, ω_z rad/s], (N, 3)
         self._cmd_lo = np.array([self.spec.command_ranges[c][0] for c in COMMAND_KEYS])
@@ -254,7 +255,7 @@ class LocomotionEnv(VecEnv):
         z_b = R's last column, so z_b × ẑ = (z_b,y, −z_b,x, 0), and ω_h = those two rows times
         ω_b, the free joint's angular velocity in base axes."""
         s = float(self.assist_scale)
-        if not self._assisted or s <= 0.0:
+        if not self.assisted or s <= 0.0:
             return None
         k_p, k_d = self.config.assist_gains
         qpos, qvel = self.fleet.qpos, self.fleet.qvel

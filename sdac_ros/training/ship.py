@@ -207,8 +207,12 @@ _TASK_NOTES = {
                      'horizontal velocity changes by U(-{push_velocity}, {push_velocity}) m/s '
                      'per axis (training distribution only; the evaluation never pushes)',
     'assist_gains': 'training assist: a harness torque on the base, [k_p, k_d] = '
-                    '{assist_gains}, scaled from 1 to 0 over the first {assist_anneal_steps} '
-                    'steps (0: never removed; training only, the evaluation never assists)',
+                    '{assist_gains}, its scale taken from 1 to 0 over {assist_anneal_steps} '
+                    'steps (linear unless gated, below; 0: never removed; training only, the '
+                    'evaluation never assists)',
+    'assist_fall_target': 'the assist schedule is gated: its scale drops after a round in '
+                          'which at most {assist_fall_target} of the episodes fell and rises '
+                          'after one with more',
 }
 
 

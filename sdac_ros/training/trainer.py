@@ -428,7 +428,7 @@ class Trainer:
                    'time': round(self.elapsed, 1),
                    'reward_per_step': float(ep_reward.mean() / ep_len),
                    'fall_rate': float(ep_fallen.mean())}
-            if env._assisted:
+            if env.assisted:
                 row['assist_scale'] = env.assist_scale
                 if gated:
                     self.assist_scale = self.task_cfg.next_assist_scale(
