@@ -97,6 +97,8 @@ def test_card_names_each_task_deviation():
     assert any('10.0°' in l and "eq. 20's indicator" in l for l in lines)
     lines = _task_lines({'assist_gains': [800.0, 80.0], 'assist_anneal_steps': 400000})
     assert len(lines) == 1 and '[800.0, 80.0]' in lines[0] and '400000 steps' in lines[0]
+    lines = _task_lines({'assist_gains': [800.0, 80.0], 'assist_deadband_deg': 6.0})
+    assert len(lines) == 2 and any('past a tilt of 6.0°' in l for l in lines)
 
 
 def test_ship_a_kept_policy_file_of_the_run(run_dir, tmp_path):

@@ -380,6 +380,52 @@ def test_assist_torque_turns_the_base_back_upright():
     plain.close()
 
 
+def test_assist_deadband_is_a_wall():
+    """With θ₀ = 6°: no torque (spring or damping) inside the band; past it the spring pulls
+    on sin θ − sin θ₀ and the damping acts."""
+    cfg = TaskConfig(assist_gains=(400.0, 40.0), assist_deadband_deg=6.0)
+    env = LocomotionEnv('cassie', num_envs=3, seed=0, config=cfg)
+    try:
+        qpos = _tilted(env, 0, 1, 4.0)                     # inside the band
+        qpos[1] = _tilted(env, 1, 1, 10.0)[1]              # past it, pitched about +y
+        qpos[2] = _tilted(env, 2, 0, 10.0)[2]              # past it, rolled, and turning
+        qvel = np.zeros_like(env.fleet.qvel)
+        qvel[0, 3:6] = (1.0, 0.0, 0.0)
+        qvel[2, 3:6] = (0.5, 0.0, 0.0)                     # about base x = world x here
+        env.fleet.set_state(qpos, qvel)
+        tau = env._assist_torque()
+        pull = 400.0 * (np.sin(np.radians(10.0)) - np.sin(np.radians(6.0)))
+        np.testing.assert_allclose(tau, [[0, 0, 0], [0, -pull, 0], [-pull - 20.0, 0, 0]],
+                                   atol=1e-9)
+    finally:
+        env.close()
+
+
+def test_assist_deadband_charges_the_lean_as_tilt_cost():
+    """Past θ₀ the training tilt cost is 1 although θ is far below the 15° threshold; inside
+    the band, with the harness at scale 0 or without the deadband it is eq. 20's 0."""
+    def tilt_costs(deg, scale=1.0, **over):
+        cfg = TaskConfig(**{'assist_gains': (800.0, 80.0), 'assist_deadband_deg': 6.0, **over})
+        env = LocomotionEnv('cassie', num_envs=1, seed=0, config=cfg)
+        try:
+            env.reset(seed=0)
+            env.fleet.set_state(_tilted(env, 0, 1, deg), np.zeros_like(env.fleet.qvel))
+            env.assist_scale = scale
+            return float(env.step(np.zeros((1, env.act_dim))).costs[0, 0])
+        finally:
+            env.close()
+    assert tilt_costs(10.0) == 1.0
+    assert tilt_costs(2.0) == 0.0
+    assert tilt_costs(10.0, scale=0.0) == 0.0
+    assert tilt_costs(10.0, assist_deadband_deg=0.0) == 0.0
+    assert tilt_costs(10.0, assist_gains=(0.0, 0.0)) == 0.0
+    cfg = TaskConfig(assist_gains=(800.0, 80.0), assist_deadband_deg=6.0)
+    assert cfg.for_evaluation().assist_deadband_deg == 0.0
+    for bad in (-1.0, 90.0, float('nan')):
+        with pytest.raises(ValueError, match='assist_deadband_deg'):
+            TaskConfig(assist_deadband_deg=bad)
+
+
 def test_assist_damps_a_kicked_robot():
     def max_tilt(gains):
         env = LocomotionEnv('cassie', num_envs=2, seed=0,

@@ -152,6 +152,16 @@ class TaskConfig:
     the policy keeps its fleet up with less help (the curriculum of Yu et al. advances on the
     policy's performance too). Needs assist_anneal_steps > 0."""
 
+    assist_deadband_deg: float = 0.0
+    """θ₀ in degrees (0 = off: the harness is a spring about upright). θ₀ > 0 makes the
+    harness a wall: it acts only while the tilt θ exceeds θ₀, with
+    τ = s·(k_p·(1 − sin θ₀/sin θ)·(z_b × ẑ) − k_d·ω_h) (the spring's pull on sin θ − sin θ₀),
+    and on every step whose s' is past θ₀ the training tilt cost is 1 (C1 = max(C1,
+    1[θ' > θ₀])). So a robot that would fall leans on the wall instead and the episode goes
+    on, while the cost critics see each such step as a fall-like cost: a fall becomes a
+    costly, survivable lean, and the policy is free inside the band. Needs assist_gains;
+    training only, like them (the evaluation scores eq. 20's C1 without any harness)."""
+
     command_focus_fraction: float = 0.0
     """Fraction of the training episodes whose command is drawn uniformly from
     `command_focus_ranges` instead of the robot's full command ranges (0 = off, the paper).
@@ -167,7 +177,7 @@ class TaskConfig:
     TRAINING_ONLY = {'command_focus_fraction': 0.0, 'tilt_cost_ramp_deg': 0.0,
                      'push_interval': 0.0, 'push_velocity': 0.0,
                      'assist_gains': (0.0, 0.0), 'assist_anneal_steps': 0,
-                     'assist_fall_target': 0.0}
+                     'assist_fall_target': 0.0, 'assist_deadband_deg': 0.0}
 
     def for_evaluation(self, **changes) -> 'TaskConfig':
         """This task as it is scored: the TRAINING_ONLY fields off (commands from the full
@@ -230,6 +240,10 @@ class TaskConfig:
         if not 0.0 <= self.assist_fall_target <= 1.0:
             raise ValueError('assist_fall_target must be a share in [0, 1] (0 = the linear '
                              f'schedule), got {self.assist_fall_target!r}')
+        if not (math.isfinite(self.assist_deadband_deg)
+                and 0.0 <= self.assist_deadband_deg < 90.0):
+            raise ValueError('assist_deadband_deg must be an angle in [0, 90) degrees (0 = '
+                             f'off), got {self.assist_deadband_deg!r}')
         if self.assist_fall_target > 0.0 and self.assist_anneal_steps <= 0:
             raise ValueError('assist_fall_target > 0 needs assist_anneal_steps > 0 (the '
                              'step of the gated schedule is round steps / assist_anneal_steps)')

@@ -19,6 +19,7 @@ command, zeroed controller state).
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,7 @@ from sdac_ros.envs.base import StepResult, VecEnv, check_actions
 from sdac_ros.task.com import CenterOfMass
 from sdac_ros.task.config import COST_NAMES, TaskConfig
 from sdac_ros.task.controller import LocomotionController
-from sdac_ros.task.costs import costs
+from sdac_ros.task.costs import costs, tilt_cos
 from sdac_ros.task.gait import central_phases
 from sdac_ros.task.observation import gravity_and_norm
 from sdac_ros.task.rewards import reward, reward_terms
@@ -69,6 +70,9 @@ class LocomotionEnv(VecEnv):
         self.assist_scale = 1.0
         #: whether this task has a training harness at all (nonzero assist_gains)
         self.assisted = any(g > 0.0 for g in self.config.assist_gains)
+        #: sin θ₀ and cos θ₀ of the harness's deadband (TaskConfig.assist_deadband_deg)
+        theta0 = math.radians(self.config.assist_deadband_deg)
+        self._assist_sin0, self._assist_cos0 = math.sin(theta0), math.cos(theta0)
         n, k = self.num_envs, self.num_costs
         # per-episode command [v_x m/s, v_y m/s, ω_z rad/s], (N, 3)
         self._cmd_lo = np.array([self.spec.command_ranges[c][0] for c in COMMAND_KEYS])
@@ -195,6 +199,9 @@ class LocomotionEnv(VecEnv):
         c = costs(state, t, com_z, self._phase_offsets, spec.tilt_threshold,
                   spec.com_height_threshold, self.config, sin_phases=sin_cos[0],
                   gravity_norm=gn)
+        if self._assist_sin0 > 0.0 and self.assisted and self.assist_scale > 0.0:
+            # a wall harness: every step past θ₀ is a fall-like tilt cost (assist_deadband_deg)
+            c[:, 0] = np.maximum(c[:, 0], tilt_cos(state.base_quat, gn) < self._assist_cos0)
         obs = ctrl.observation(state, self.commands, t, sin_cos=sin_cos, gravity_norm=gn)
         if self.config.observation_noise_std > 0.0:
             self._observe(obs)
@@ -253,7 +260,9 @@ class LocomotionEnv(VecEnv):
         With the base quaternion (w, x, y, z), R's first two rows are
         (1 − 2(y² + z²), 2(xy − wz), 2(xz + wy)) and (2(xy + wz), 1 − 2(x² + z²), 2(yz − wx));
         z_b = R's last column, so z_b × ẑ = (z_b,y, −z_b,x, 0), and ω_h = those two rows times
-        ω_b, the free joint's angular velocity in base axes."""
+        ω_b, the free joint's angular velocity in base axes. With a deadband θ₀ the spring
+        pulls on sin θ − sin θ₀ (k_p·(1 − sin θ₀/|z_b × ẑ|)) and the whole torque is 0 while
+        |z_b × ẑ| = sin θ ≤ sin θ₀."""
         s = float(self.assist_scale)
         if not self.assisted or s <= 0.0:
             return None
@@ -265,8 +274,15 @@ class LocomotionEnv(VecEnv):
         wx = (1.0 - 2.0 * (y * y + z * z)) * o1 + 2.0 * (x * y - w * z) * o2 + zb_x * o3
         wy = 2.0 * (x * y + w * z) * o1 + (1.0 - 2.0 * (x * x + z * z)) * o2 + zb_y * o3
         tau = np.zeros((self.num_envs, 3))
-        tau[:, 0] = s * (k_p * zb_y - k_d * wx)
-        tau[:, 1] = s * (-k_p * zb_x - k_d * wy)
+        spring = np.full(self.num_envs, k_p)
+        if self._assist_sin0 > 0.0:
+            sin_tilt = np.hypot(zb_x, zb_y) / (w * w + x * x + y * y + z * z)   # |q| ≠ 1 too
+            engaged = sin_tilt > self._assist_sin0
+            spring = np.where(engaged, k_p * (1.0 - self._assist_sin0
+                                              / np.maximum(sin_tilt, self._assist_sin0)), 0.0)
+            wx, wy = wx * engaged, wy * engaged
+        tau[:, 0] = s * (spring * zb_y - k_d * wx)
+        tau[:, 1] = s * (-spring * zb_x - k_d * wy)
         return tau
 
     def close(self) -> None:

@@ -213,6 +213,9 @@ _TASK_NOTES = {
     'assist_fall_target': 'the assist schedule is gated: its scale drops after a round in '
                           'which at most {assist_fall_target} of the episodes fell and rises '
                           'after one with more',
+    'assist_deadband_deg': 'the harness is a wall: it acts only past a tilt of '
+                           '{assist_deadband_deg}°, and each step past it costs 1 in the '
+                           'training tilt cost',
 }
 
 
