@@ -403,7 +403,8 @@ def test_assist_deadband_is_a_wall():
 
 def test_assist_deadband_charges_the_lean_as_tilt_cost():
     """Past θ₀ the training tilt cost is 1 although θ is far below the 15° threshold; inside
-    the band, with the harness at scale 0 or without the deadband it is eq. 20's 0."""
+    the band, with the harness at scale 0 or without the deadband it is eq. 20's 0; a
+    deadband without a harness raises."""
     def tilt_costs(deg, scale=1.0, **over):
         cfg = TaskConfig(**{'assist_gains': (800.0, 80.0), 'assist_deadband_deg': 6.0, **over})
         env = LocomotionEnv('cassie', num_envs=1, seed=0, config=cfg)
@@ -418,7 +419,8 @@ def test_assist_deadband_charges_the_lean_as_tilt_cost():
     assert tilt_costs(2.0) == 0.0
     assert tilt_costs(10.0, scale=0.0) == 0.0
     assert tilt_costs(10.0, assist_deadband_deg=0.0) == 0.0
-    assert tilt_costs(10.0, assist_gains=(0.0, 0.0)) == 0.0
+    with pytest.raises(ValueError, match='needs a harness'):
+        TaskConfig(assist_deadband_deg=6.0)                # a wall without gains
     cfg = TaskConfig(assist_gains=(800.0, 80.0), assist_deadband_deg=6.0)
     assert cfg.for_evaluation().assist_deadband_deg == 0.0
     for bad in (-1.0, 90.0, float('nan')):

@@ -244,6 +244,8 @@ class TaskConfig:
                 and 0.0 <= self.assist_deadband_deg < 90.0):
             raise ValueError('assist_deadband_deg must be an angle in [0, 90) degrees (0 = '
                              f'off), got {self.assist_deadband_deg!r}')
+        if self.assist_deadband_deg > 0.0 and not any(float(k) > 0.0 for k in self.assist_gains):
+            raise ValueError('assist_deadband_deg > 0 needs a harness: set assist_gains')
         if self.assist_fall_target > 0.0 and self.assist_anneal_steps <= 0:
             raise ValueError('assist_fall_target > 0 needs assist_anneal_steps > 0 (the '
                              'step of the gated schedule is round steps / assist_anneal_steps)')
