@@ -274,7 +274,7 @@ class LocomotionEnv(VecEnv):
         wx = (1.0 - 2.0 * (y * y + z * z)) * o1 + 2.0 * (x * y - w * z) * o2 + zb_x * o3
         wy = 2.0 * (x * y + w * z) * o1 + (1.0 - 2.0 * (x * x + z * z)) * o2 + zb_y * o3
         tau = np.zeros((self.num_envs, 3))
-        spring = np.full(self.num_envs, k_p)
+        spring = k_p                          # N m/rad; per robot past a deadband's edge
         if self._assist_sin0 > 0.0:
             sin_tilt = np.hypot(zb_x, zb_y) / (w * w + x * x + y * y + z * z)   # |q| ≠ 1 too
             engaged = sin_tilt > self._assist_sin0
