@@ -1,0 +1,15 @@
+# session 25: cs_wd1 (shipped policy + wall harness past 6°) with σ e^-2.5: the wall keeps the
+# fleet up under 7.4x the noise, so the cost critics see more action variation
+base: /work/main/config/train_cassie.yaml
+run_dir: runs/cs_wd7
+num_threads: 1
+seed: 0
+critic_warmup_updates: 16
+sdac:
+  actor_hidden: [512, 512]
+  critic_hidden: [512, 512]
+  init_log_std: -2.5
+  log_std_max: -2.5
+task:
+  assist_gains: [800.0, 80.0]
+  assist_deadband_deg: 6.0
