@@ -401,6 +401,43 @@ def test_assist_deadband_is_a_wall():
         env.close()
 
 
+def test_assist_torque_cap_and_fallen_robots():
+    """|τ| is saturated at assist_torque_max along its own direction (a spinning base past
+    the band: the damping alone asks for 80·20·cos 30° ≈ 1,390 N m); a torque below the cap is kept;
+    a fallen robot gets none; a cap without a harness, or a bad cap, raises."""
+    gains = {'assist_gains': (800.0, 80.0), 'assist_deadband_deg': 6.0}
+    envs = [LocomotionEnv('cassie', num_envs=3, seed=0, config=TaskConfig(**gains, **cap))
+            for cap in ({}, {'assist_torque_max': 300.0})]
+    try:
+        for env in envs:
+            qpos = _tilted(env, 0, 1, 30.0)                # pitched 30°, spinning about x
+            qpos[1] = _tilted(env, 1, 1, 10.0)[1]          # pitched 10°, at rest: 49 N m
+            qpos[2] = _tilted(env, 2, 0, 120.0)[2]         # base z axis down: falls
+            qvel = np.zeros_like(env.fleet.qvel)
+            qvel[0, 3] = 20.0
+            env.fleet.set_state(qpos, qvel)
+        free, capped = (env._assist_torque() for env in envs)
+        assert np.linalg.norm(free[0]) > 1300.0
+        np.testing.assert_allclose(np.linalg.norm(capped[0]), 300.0)
+        np.testing.assert_allclose(capped[0] / 300.0, free[0] / np.linalg.norm(free[0]))
+        np.testing.assert_allclose(capped[1], free[1])
+        assert 0.0 < np.linalg.norm(free[1]) < 300.0
+        for env in envs:
+            env.step(np.zeros((3, env.act_dim)))
+            assert env.fleet.fallen.tolist() == [False, False, True]
+            tau = env._assist_torque()
+            assert np.all(tau[2] == 0.0) and np.linalg.norm(tau[0]) > 0.0
+    finally:
+        for env in envs:
+            env.close()
+    with pytest.raises(ValueError, match='needs a harness'):
+        TaskConfig(assist_torque_max=300.0)
+    for bad in (-1.0, float('nan'), float('inf')):
+        with pytest.raises(ValueError, match='assist_torque_max'):
+            TaskConfig(**gains, assist_torque_max=bad)
+    assert TaskConfig(**gains, assist_torque_max=300.0).for_evaluation().assist_torque_max == 0
+
+
 def test_assist_deadband_charges_the_lean_as_tilt_cost():
     """Past θ₀ the training tilt cost is 1 although θ is far below the 15° threshold; inside
     the band, with the harness at scale 0 or without the deadband it is eq. 20's 0; a

@@ -162,6 +162,16 @@ class TaskConfig:
     costly, survivable lean, and the policy is free inside the band. Needs assist_gains;
     training only, like them (the evaluation scores eq. 20's C1 without any harness)."""
 
+    assist_torque_max: float = 0.0
+    """τ_max, N m (0 = no cap): the harness torque's norm is saturated at τ_max, τ ←
+    τ·min(1, τ_max/|τ|). The harness is an explicit feedback held over a 20 ms control step,
+    so a collapsing robot, whose effective inertia about the base is small, can make the
+    damping k_d·ω_h overshoot and diverge: session 25's walled Cassie (800, 80) drove a base to
+    77 → 232 rad/s within two steps, 6,300 → 19,500 N m of harness torque, and a fall-step
+    reward of −94 that the fallen robot then repeated. The cap bounds that step; fallen robots
+    get no harness torque at all. Cassie walking under the wall needs ≤ ~250 N m (the spring at
+    15° is k_p·(sin 15° − sin 6°) ≈ 120 N m). Needs assist_gains."""
+
     command_focus_fraction: float = 0.0
     """Fraction of the training episodes whose command is drawn uniformly from
     `command_focus_ranges` instead of the robot's full command ranges (0 = off, the paper).
@@ -177,7 +187,8 @@ class TaskConfig:
     TRAINING_ONLY = {'command_focus_fraction': 0.0, 'tilt_cost_ramp_deg': 0.0,
                      'push_interval': 0.0, 'push_velocity': 0.0,
                      'assist_gains': (0.0, 0.0), 'assist_anneal_steps': 0,
-                     'assist_fall_target': 0.0, 'assist_deadband_deg': 0.0}
+                     'assist_fall_target': 0.0, 'assist_deadband_deg': 0.0,
+                     'assist_torque_max': 0.0}
 
     def for_evaluation(self, **changes) -> 'TaskConfig':
         """This task as it is scored: the TRAINING_ONLY fields off (commands from the full
@@ -244,6 +255,11 @@ class TaskConfig:
                 and 0.0 <= self.assist_deadband_deg < 90.0):
             raise ValueError('assist_deadband_deg must be an angle in [0, 90) degrees (0 = '
                              f'off), got {self.assist_deadband_deg!r}')
+        if not (math.isfinite(self.assist_torque_max) and self.assist_torque_max >= 0.0):
+            raise ValueError('assist_torque_max must be a torque >= 0 N m (0 = no cap), '
+                             f'got {self.assist_torque_max!r}')
+        if self.assist_torque_max > 0.0 and not any(float(k) > 0.0 for k in self.assist_gains):
+            raise ValueError('assist_torque_max > 0 needs a harness: set assist_gains')
         if self.assist_deadband_deg > 0.0 and not any(float(k) > 0.0 for k in self.assist_gains):
             raise ValueError('assist_deadband_deg > 0 needs a harness: set assist_gains')
         if self.assist_fall_target > 0.0 and self.assist_anneal_steps <= 0:

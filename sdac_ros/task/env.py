@@ -262,7 +262,8 @@ class LocomotionEnv(VecEnv):
         z_b = R's last column, so z_b × ẑ = (z_b,y, −z_b,x, 0), and ω_h = those two rows times
         ω_b, the free joint's angular velocity in base axes. With a deadband θ₀ the spring
         pulls on sin θ − sin θ₀ (k_p·(1 − sin θ₀/|z_b × ẑ|)) and the whole torque is 0 while
-        |z_b × ẑ| = sin θ ≤ sin θ₀."""
+        |z_b × ẑ| = sin θ ≤ sin θ₀. Fallen robots get 0, and with τ_max > 0
+        (TaskConfig.assist_torque_max) |τ| is saturated at τ_max."""
         s = float(self.assist_scale)
         if not self.assisted or s <= 0.0:
             return None
@@ -283,6 +284,11 @@ class LocomotionEnv(VecEnv):
             wx, wy = wx * engaged, wy * engaged
         tau[:, 0] = s * (spring * zb_y - k_d * wx)
         tau[:, 1] = s * (-spring * zb_x - k_d * wy)
+        tau[self.fleet.fallen] = 0.0          # not stepped anyway; nothing to hold up
+        tau_max = self.config.assist_torque_max
+        if tau_max > 0.0:                     # τ·min(1, τ_max/|τ|)
+            norm = np.hypot(tau[:, 0], tau[:, 1])
+            tau *= (tau_max / np.maximum(norm, tau_max))[:, None]
         return tau
 
     def close(self) -> None:

@@ -216,6 +216,7 @@ _TASK_NOTES = {
     'assist_deadband_deg': 'the harness is a wall: it acts only past a tilt of '
                            '{assist_deadband_deg}°, and each step past it costs 1 in the '
                            'training tilt cost',
+    'assist_torque_max': 'the harness torque is capped at {assist_torque_max} N m',
 }
 
 
