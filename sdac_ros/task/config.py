@@ -170,10 +170,10 @@ class TaskConfig:
     77 → 232 rad/s within two steps, 6,300 → 19,500 N m of harness torque, and a fall-step
     reward of −94 that the fallen robot then repeated. The cap bounds that step; fallen robots
     get no harness torque at all. Cassie under the wall (800, 80, θ₀ = 6°), 32 robots × 1,500
-    steps of a σ = e⁻³ policy: uncapped, each of its 9 falls was such a blow-up (|τ| up to
-    48,600 N m, 99.9th percentile 519); τ_max = 600 left 9 falls and no blow-up at the same
-    tilt cost, 1,000 one blow-up, 300 weakened the wall (11 falls, tilt cost 0.080 against
-    0.055). The spring alone gives at most k_p·(1 − sin θ₀). Needs assist_gains."""
+    steps of a σ = e⁻³ policy (bench/probe_harness.py): uncapped, each of its 8 falls was
+    such a blow-up (|τ| up to 15,600 N m, 99.9th percentile 457); τ_max = 300 / 600 / 1,000
+    gave 10 / 6 / 9 falls and no blow-up (tilt cost 0.068 / 0.037 / 0.066, uncapped 0.055).
+    The spring alone gives at most k_p·(1 − sin θ₀). Needs assist_gains."""
 
     command_focus_fraction: float = 0.0
     """Fraction of the training episodes whose command is drawn uniformly from
