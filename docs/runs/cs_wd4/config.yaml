@@ -13,3 +13,5 @@ sdac:
 task:
   assist_gains: [800.0, 80.0]
   assist_deadband_deg: 6.0
+  assist_torque_max: 600.0
+# session 26: resumed at 400 k with the harness capped at 300 N m (to 416 k), then at 600 N m
