@@ -78,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     from sdac_ros.training import TrainConfig
     run = TrainConfig.from_yaml(args.config)
-    task = run.task if isinstance(run.task, dict) else dict(vars(run.task))
+    task = dict(run.task)
     policy = Policy.from_file(args.policy)
     caps = [float(c) for c in args.caps.split(',')]
     print(f'{args.policy}: {run.robot}, {args.robots} robots x {args.steps} steps under the '
