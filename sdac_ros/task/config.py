@@ -261,9 +261,10 @@ class TaskConfig:
         if not (math.isfinite(self.assist_torque_max) and self.assist_torque_max >= 0.0):
             raise ValueError('assist_torque_max must be a torque >= 0 N m (0 = no cap), '
                              f'got {self.assist_torque_max!r}')
-        if self.assist_torque_max > 0.0 and not any(float(k) > 0.0 for k in self.assist_gains):
+        harness = any(float(k) > 0.0 for k in self.assist_gains)
+        if self.assist_torque_max > 0.0 and not harness:
             raise ValueError('assist_torque_max > 0 needs a harness: set assist_gains')
-        if self.assist_deadband_deg > 0.0 and not any(float(k) > 0.0 for k in self.assist_gains):
+        if self.assist_deadband_deg > 0.0 and not harness:
             raise ValueError('assist_deadband_deg > 0 needs a harness: set assist_gains')
         if self.assist_fall_target > 0.0 and self.assist_anneal_steps <= 0:
             raise ValueError('assist_fall_target > 0 needs assist_anneal_steps > 0 (the '
