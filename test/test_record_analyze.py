@@ -335,10 +335,12 @@ def test_analyze_training_log(tmp_path, capsys):
     run = tmp_path / 'run'
     run.mkdir()
     rows = ['steps,updates,rounds,time,reward_per_step,fall_rate,cost_tilt,cost_com_height,'
-            'cost_contact_timing,loss_critic']
+            'cost_contact_timing,loss_critic,step/trust_region,step/recovery']
+    # policy steps: row 1 none (warm-up), rows 2-4 reward steps, rows 5-10 recovery
+    kinds = [',0,0'] + [',1,0'] * 3 + [',0,1'] * 6
     for k in range(1, 11):
         rows.append(f'{k * 1000},{k},{k},{k * 6.0},{-1 + 0.05 * k},0.0,{0.05 / k},{0.01},'
-                    f'{0.5 - 0.005 * k},0.1')
+                    f'{0.5 - 0.005 * k},0.1' + kinds[k - 1])
     (run / 'progress.csv').write_text('\n'.join(rows) + '\n')
     (run / 'eval.csv').write_text('steps,mean_return,rms_vx,fall_rate,cost_tilt,'
                                   'cost_com_height,cost_contact_timing,limits_met\n'
@@ -351,6 +353,11 @@ def test_analyze_training_log(tmp_path, capsys):
     assert summary in out
     assert 'cost rate contact_timing' in summary and 'OVER' in summary    # 0.45 > 0.4
     assert 'eval mean_return' in summary and '-80' in summary
+    # 6 recovery steps among the 9 rows with a policy step; the last row (10 % tail) is one
+    share = {line.split('|')[1].strip(): line.split('|')[2].strip()
+             for line in summary.splitlines() if 'recovery share' in line}
+    assert share == {'recovery share of policy steps (all rows)': '0.6667',
+                     'recovery share of policy steps (last 1 rows)': '1'}, share
     assert main([str(tmp_path / 'nothing_here')]) == 2
     assert main([str(run / 'progress.csv'), '--cost-limits', '0.1']) == 2   # 1 limit, 3 costs
 

@@ -207,6 +207,23 @@ def training_summary(progress: dict[str, np.ndarray], evals: dict[str, np.ndarra
         rows.append([f'cost rate {name} (last {k} rows)', rate, float(lim), status])
     if 'fall_rate' in progress:
         rows.append([f'fall rate (last {k} rows)', last('fall_rate'), '', ''])
+    if 'step/recovery' in progress:
+        # the kind of policy step each row logged (the last update of its round): the share
+        # of recovery steps (gradient integration, some F_k > d_k: the reward does not act)
+        # among the rows with a policy step; a run stuck near 1 is bound by its constraints
+        kinds = {kind: np.nan_to_num(np.asarray(progress[f'step/{kind}'], dtype=np.float64))
+                 for kind in ('recovery', 'trust_region') if f'step/{kind}' in progress}
+        stepped = sum(kinds.values()) > 0.0
+        recovery = kinds['recovery']
+
+        def share(sel: np.ndarray) -> float:
+            return float(recovery[sel].sum() / sel.sum()) if sel.any() else math.nan
+
+        tail_rows = np.zeros(n, dtype=bool)
+        tail_rows[-k:] = True
+        rows.append(['recovery share of policy steps (all rows)', share(stepped), '', ''])
+        rows.append([f'recovery share of policy steps (last {k} rows)',
+                     share(stepped & tail_rows), '', ''])
     if evals and len(next(iter(evals.values()))):
         rows.append(['last eval at steps', int(evals['steps'][-1]) if 'steps' in evals
                      else 'n/a', '', ''])
