@@ -211,10 +211,10 @@ def training_summary(progress: dict[str, np.ndarray], evals: dict[str, np.ndarra
         # the kind of policy step each row logged (the last update of its round): the share
         # of recovery steps (gradient integration, some F_k > d_k: the reward does not act)
         # among the rows with a policy step; a run stuck near 1 is bound by its constraints
-        kinds = {kind: np.nan_to_num(np.asarray(progress[f'step/{kind}'], dtype=np.float64))
-                 for kind in ('recovery', 'trust_region') if f'step/{kind}' in progress}
-        stepped = sum(kinds.values()) > 0.0
-        recovery = kinds['recovery']
+        recovery = np.nan_to_num(np.asarray(progress['step/recovery'], dtype=np.float64))
+        reward = np.nan_to_num(np.asarray(progress.get('step/trust_region', np.zeros(n)),
+                                          dtype=np.float64))
+        stepped = recovery + reward > 0.0
 
         def share(sel: np.ndarray) -> float:
             return float(recovery[sel].sum() / sel.sum()) if sel.any() else math.nan
