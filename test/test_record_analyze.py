@@ -361,6 +361,19 @@ def test_analyze_training_log(tmp_path, capsys):
     assert main([str(tmp_path / 'nothing_here')]) == 2
     assert main([str(run / 'progress.csv'), '--cost-limits', '0.1']) == 2   # 1 limit, 3 costs
 
+    # a log whose later rows count every update of the round (round/<kind>, as the trainer
+    # writes since session 28): rows 1-5 one-hot as above (1 recovery, 3 reward steps), rows
+    # 6-10 with 2 reward and 6 recovery steps each: (1 + 30) / (4 + 40), the last row 6 / 8
+    lines = [rows[0] + ',round/trust_region,round/recovery']
+    lines += [r + ',,' for r in rows[1:6]] + [r + ',2,6' for r in rows[6:]]
+    (run / 'progress.csv').write_text('\n'.join(lines) + '\n')
+    assert main([str(run)]) == 0
+    summary = (run / 'analysis' / 'summary.md').read_text()
+    share = {line.split('|')[1].strip(): line.split('|')[2].strip()
+             for line in summary.splitlines() if 'recovery share' in line}
+    assert share == {'recovery share of policy steps (all rows)': '0.7045',
+                     'recovery share of policy steps (last 1 rows)': '0.75'}, share
+
 
 # ------------------------------------------------------------------ a recorded run (DDS)
 def _stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout: float = 15.0) -> int:

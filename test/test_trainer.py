@@ -58,6 +58,14 @@ def test_progress_log_and_evaluation(tmp_path):
     with open(tmp_path / 'e' / 'progress.csv') as f:
         logged = list(csv.DictReader(f))
     assert len(logged) == 2 and 'cost_tilt' in logged[0] and 'critic_loss/reward' in logged[1]
+    # round/<kind> counts every update of the round by its policy-step kind
+    # (trust_region, recovery or none; a warm-up update is also counted in round/warmup)
+    before = 0
+    for row in rows:
+        kinds = [row.get(f'round/{kind}', 0) for kind in ('trust_region', 'recovery', 'none')]
+        assert all(isinstance(v, int) for v in kinds) and sum(kinds) == row['updates'] - before
+        assert row['updates'] > before
+        before = row['updates']
     ev = rows[-1]['eval']
     assert ev['episodes'] == 2 and len(ev['cost_rates']) == 3
     assert np.isfinite(ev['mean_return'])

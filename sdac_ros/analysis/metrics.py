@@ -207,17 +207,27 @@ def training_summary(progress: dict[str, np.ndarray], evals: dict[str, np.ndarra
         rows.append([f'cost rate {name} (last {k} rows)', rate, float(lim), status])
     if 'fall_rate' in progress:
         rows.append([f'fall rate (last {k} rows)', last('fall_rate'), '', ''])
-    if 'step/recovery' in progress:
-        # the kind of policy step each row logged (the last update of its round): the share
-        # of recovery steps (gradient integration, some F_k > d_k: the reward does not act)
-        # among the rows with a policy step; a run stuck near 1 is bound by its constraints
-        recovery = np.nan_to_num(np.asarray(progress['step/recovery'], dtype=np.float64))
-        reward = np.nan_to_num(np.asarray(progress.get('step/trust_region', np.zeros(n)),
+    # the share of recovery steps (gradient integration, some F_k > d_k: the reward does not
+    # act) among the policy steps; a run stuck near 1 is bound by its constraints. From the
+    # per-round counts round/recovery and round/trust_region (every update) where a row has
+    # them, else from the one-hot step/<kind> of the round's last update (older logs)
+    counted = 'round/recovery' in progress
+    if counted or 'step/recovery' in progress:
+        pre = 'round/' if counted else 'step/'
+        recovery = np.nan_to_num(np.asarray(progress[pre + 'recovery'], dtype=np.float64))
+        reward = np.nan_to_num(np.asarray(progress.get(pre + 'trust_region', np.zeros(n)),
                                           dtype=np.float64))
+        if counted and 'step/recovery' in progress:   # rows before the counts: the one-hot
+            missing = np.isnan(np.asarray(progress['round/recovery'], dtype=np.float64))
+            recovery[missing] = np.nan_to_num(np.asarray(
+                progress['step/recovery'], dtype=np.float64))[missing]
+            reward[missing] = np.nan_to_num(np.asarray(
+                progress.get('step/trust_region', np.zeros(n)), dtype=np.float64))[missing]
         stepped = recovery + reward > 0.0
 
         def share(sel: np.ndarray) -> float:
-            return float(recovery[sel].sum() / sel.sum()) if sel.any() else math.nan
+            steps = (recovery + reward)[sel].sum()
+            return float(recovery[sel].sum() / steps) if steps > 0 else math.nan
 
         tail_rows = np.zeros(n, dtype=bool)
         tail_rows[-k:] = True

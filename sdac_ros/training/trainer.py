@@ -438,6 +438,14 @@ class Trainer:
             if pending:
                 last = pending[-1]
                 row.update({k: v for k, v in last.items() if isinstance(v, (int, float))})
+                # every update of the round counted by policy-step kind (the step/<kind>
+                # columns above are the last update's one-hot only): round/<kind> = how many
+                # of the round's updates took that kind of step
+                kinds = sorted({key for stats in pending for key in stats
+                                if key.startswith('step/')})
+                for key in kinds:
+                    row['round/' + key[len('step/'):]] = int(
+                        sum(stats.get(key, 0.0) for stats in pending))
             row['eval'] = None
             if self.cfg.eval_every and (self.steps // self.cfg.eval_every
                                         > (self.steps - n * ep_len) // self.cfg.eval_every):
