@@ -414,9 +414,10 @@ def test_warm_start_from_a_policy_file_with_critic_warmup(tmp_path, caplog):
     pol_path.write_bytes(source.policy_bytes())
     cfg = tiny(tmp_path / 'ft', 4 * 4 * 50, init_policy=str(pol_path), critic_warmup_updates=2)
     cfg.task['mirror'] = True                                  # differs from the policy's task
+    cfg.task.update(push_interval=2.0, push_velocity=0.1)      # training-only: not named
     with caplog.at_level('WARNING'):
         ft = Trainer(cfg)
-    assert 'mirror' in caplog.text
+    assert 'mirror' in caplog.text and 'push_interval' not in caplog.text
     assert ft.steps == 0 and ft.updates == 0 and len(ft.agent.replay) == 0
     # the trained actor acts from the first step: no uniform random start
     assert ft.sdac_cfg.random_start_steps == 0 == ft.agent.cfg.random_start_steps

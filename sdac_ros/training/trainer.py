@@ -305,15 +305,17 @@ class Trainer:
             raise ValueError(f'init_policy: {src} is a policy for {robot!r}, this run trains '
                              f'{self.spec.name!r}')
         self.agent.load_policy(policy.tensors())
-        # the task settings the policy was trained with (the evaluation's command focus aside)
+        # the task settings the policy was trained with, as they are scored: the training-only
+        # fields (TaskConfig.TRAINING_ONLY: command focus, pushes, assist, tilt surrogate)
+        # change what a run trains on, not what the policy's inputs and actions mean
         try:
             theirs = TaskConfig(**policy.info.get('task', {})).__dict__
         except (TypeError, ValueError) as exc:      # a policy from another version
             log.warning('init_policy: cannot read the policy\'s task settings: %s', exc)
             theirs = {}
         mine = self.task_cfg.__dict__
-        diff = sorted(k for k in mine if not k.startswith('command_focus')
-                      and mine[k] != theirs.get(k))
+        training_only = set(TaskConfig.TRAINING_ONLY) | {'command_focus_ranges'}
+        diff = sorted(k for k in mine if k not in training_only and mine[k] != theirs.get(k))
         if diff:
             log.warning('init_policy: this run\'s task differs from the policy\'s in %s',
                         ', '.join(f'{k}={mine[k]!r} (policy {theirs.get(k)!r})' for k in diff))
