@@ -211,29 +211,23 @@ def training_summary(progress: dict[str, np.ndarray], evals: dict[str, np.ndarra
     # act) among the policy steps; a run stuck near 1 is bound by its constraints. From the
     # per-round counts round/recovery and round/trust_region (every update) where a row has
     # them, else from the one-hot step/<kind> of the round's last update (older logs)
-    counted = 'round/recovery' in progress
-    if counted or 'step/recovery' in progress:
-        pre = 'round/' if counted else 'step/'
-        recovery = np.nan_to_num(np.asarray(progress[pre + 'recovery'], dtype=np.float64))
-        reward = np.nan_to_num(np.asarray(progress.get(pre + 'trust_region', np.zeros(n)),
-                                          dtype=np.float64))
-        if counted and 'step/recovery' in progress:   # rows before the counts: the one-hot
-            missing = np.isnan(np.asarray(progress['round/recovery'], dtype=np.float64))
-            recovery[missing] = np.nan_to_num(np.asarray(
-                progress['step/recovery'], dtype=np.float64))[missing]
-            reward[missing] = np.nan_to_num(np.asarray(
-                progress.get('step/trust_region', np.zeros(n)), dtype=np.float64))[missing]
-        stepped = recovery + reward > 0.0
+    if 'round/recovery' in progress or 'step/recovery' in progress:
+        def column(key: str) -> np.ndarray:
+            return np.asarray(progress.get(key, np.full(n, np.nan)), dtype=np.float64)
 
-        def share(sel: np.ndarray) -> float:
+        recovery = np.nan_to_num(column('step/recovery'))
+        reward = np.nan_to_num(column('step/trust_region'))
+        counted = ~np.isnan(column('round/recovery'))
+        recovery[counted] = column('round/recovery')[counted]
+        reward[counted] = np.nan_to_num(column('round/trust_region'))[counted]
+
+        def share(sel: slice) -> float:
             steps = (recovery + reward)[sel].sum()
             return float(recovery[sel].sum() / steps) if steps > 0 else math.nan
 
-        tail_rows = np.zeros(n, dtype=bool)
-        tail_rows[-k:] = True
-        rows.append(['recovery share of policy steps (all rows)', share(stepped), '', ''])
-        rows.append([f'recovery share of policy steps (last {k} rows)',
-                     share(stepped & tail_rows), '', ''])
+        rows.append(['recovery share of policy steps (all rows)', share(slice(None)), '', ''])
+        rows.append([f'recovery share of policy steps (last {k} rows)', share(slice(-k, None)),
+                     '', ''])
     if evals and len(next(iter(evals.values()))):
         rows.append(['last eval at steps', int(evals['steps'][-1]) if 'steps' in evals
                      else 'n/a', '', ''])
