@@ -187,7 +187,9 @@ def test_sim_and_policy_flow_at_50hz_of_sim_time(spec):
         pub = g.node.create_publisher(Twist, 'cmd_vel', 10)
         cmd = Twist()
         cmd.linear.x = 0.5
-        g.spin_until(lambda: len(jc) > 5, 60.0, '/joint_commands')
+        # both subscriptions matched (discovery may match one later than the other: commands
+        # answering states the probe never heard are not counted)
+        g.spin_until(lambda: len(jc) > 5 and len(js) > 5, 60.0, '/joint_commands')
         start = len(js), len(jc)
         # at least 3 s of wall clock and 50 new messages of each (a loaded machine steps
         # the lockstep graph slower, and the count, not the wall time, is what is tested)
