@@ -217,8 +217,9 @@ def training_summary(progress: dict[str, np.ndarray], evals: dict[str, np.ndarra
 
         recovery = np.nan_to_num(column('step/recovery'))
         reward = np.nan_to_num(column('step/trust_region'))
-        counted = ~np.isnan(column('round/recovery'))
-        recovery[counted] = column('round/recovery')[counted]
+        counts = column('round/recovery')
+        counted = ~np.isnan(counts)
+        recovery[counted] = counts[counted]
         reward[counted] = np.nan_to_num(column('round/trust_region'))[counted]
 
         def share(sel: slice) -> float:

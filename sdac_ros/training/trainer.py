@@ -446,7 +446,7 @@ class Trainer:
                 kinds = sorted({key for stats in pending for key in stats
                                 if key.startswith('step/')})
                 for key in kinds:
-                    row['round/' + key[len('step/'):]] = int(
+                    row['round/' + key.removeprefix('step/')] = int(
                         sum(stats.get(key, 0.0) for stats in pending))
             row['eval'] = None
             if self.cfg.eval_every and (self.steps // self.cfg.eval_every
