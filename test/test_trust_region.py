@@ -388,6 +388,32 @@ def test_policy_direction_infeasible_slack_matters():
     np.testing.assert_allclose(step.direction.numpy(), x_ref, rtol=1e-6, atol=1e-8)
 
 
+@pytest.mark.parametrize('seed', range(3))
+def test_policy_direction_reach_fraction_keeps_the_objective(seed):
+    """One badly violated constraint: at ρ = 1 (paper) it is tangent to the region and the
+    step is gradient integration, which ignores g; at ρ = 0.5 the problem is feasible, the
+    step is SLSQP's trust-region optimum for c = min(0.5·reach, F − d), lowers F by half the
+    reach at first order and gains more of J than the recovery step (which lies in the same
+    feasible set)."""
+    eps = 0.02
+    H, g, B, F, d = make_instance(6, 1, 300 + seed, eps, 1.5, 3.0)
+    args = (torch.tensor(g), torch.tensor(B), F, d, explicit_hvp(torch.tensor(H)), eps, 0.01)
+    recovery = policy_direction(*args, cg_iters=6)
+    assert recovery.kind == 'recovery'
+    step = policy_direction(*args, cg_iters=6, reach_fraction=0.5)
+    assert step.kind == 'trust_region'
+    reach = np.sqrt(2 * eps * np.diag(B.T @ np.linalg.solve(H, B)))
+    np.testing.assert_allclose(step.c, 0.5 * reach, rtol=1e-10)
+    ref = scipy_trust_region(H, g, B, step.c, eps)
+    assert ref is not None
+    x = step.direction.numpy()
+    np.testing.assert_allclose(x, ref[0], rtol=1e-5, atol=1e-6)
+    assert B[:, 0] @ x <= -0.5 * reach[0] * (1 - 1e-6)
+    assert g @ x > g @ recovery.direction.numpy() + 1e-6
+    with pytest.raises(ValueError, match='reach_fraction'):
+        policy_direction(*args, reach_fraction=0.0)
+
+
 def test_policy_direction_float32_fisher_end_to_end():
     """With the real FVP (float32 actor) the step meets the quadratic model's constraints."""
     torch.manual_seed(3)

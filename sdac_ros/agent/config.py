@@ -74,6 +74,14 @@ class SDACConfig:
     are not falls."""
     trust_region_eps: float = 0.001
     """Trust-region size ε: ½ xᵀHx ≤ ε (KL)."""
+    reach_fraction: float = 1.0
+    """ρ in (0, 1]: cap of the trust-region problem's constraint offsets,
+    c_k = min(ρ·√(2ε b_kᵀH⁻¹b_k), F_k − d_k). 1 is the paper (supplement A.6): a constraint
+    violated by more than one step can mend is made tangent to the region, the feasible set
+    shrinks to one point and the step is a gradient-integration (recovery) step, which ignores
+    J. With ρ < 1 such a constraint asks for ρ of the largest first-order decrease the region
+    allows, so the step still lowers F_k at every update and spends the rest of the region on
+    J. Gradient integration (infeasible problems) keeps the paper's cap."""
     cg_iters: int = 10
     """Conjugate-gradient iterations for H⁻¹v."""
     cg_damping: float = 0.01
@@ -240,6 +248,8 @@ class SDACConfig:
         need(self.log_std_min <= self.init_log_std <= self.log_std_max,
              f'init_log_std must lie in [log_std_min, log_std_max], got {self.init_log_std}')
         need(self.cg_iters >= 1, f'cg_iters must be >= 1, got {self.cg_iters}')
+        need(0.0 < self.reach_fraction <= 1.0,
+             f'reach_fraction (ρ) must be in (0, 1], got {self.reach_fraction}')
         need(self.cg_damping >= 0, f'cg_damping must be >= 0, got {self.cg_damping}')
         need(self.policy_states >= 0, f'policy_states must be >= 0, got {self.policy_states}')
         need(self.policy_window >= 0, f'policy_window must be >= 0, got {self.policy_window}')

@@ -614,7 +614,8 @@ class SDAC:
             hvp = tr.fisher_vector_product(actor, obs_live, cfg.cg_damping,
                                            subsample=cfg.fisher_subsample, generator=self._gen)
             step = tr.policy_direction(sur.g, sur.B, sur.F0, d, hvp, cfg.trust_region_eps,
-                                       cfg.zeta, cfg.cg_iters)
+                                       cfg.zeta, cfg.cg_iters,
+                                       reach_fraction=cfg.reach_fraction)
             self._sync()
             times.append(time.perf_counter())
             result = tr.line_search(sur.params0, step.direction.detach(), sur.evaluate, sur.J0,

@@ -277,15 +277,17 @@ def fisher_vector_product(
 # ---------------------------------------------------------------------------------------------
 
 def constraint_offsets(S_diag: np.ndarray, F: np.ndarray, d: np.ndarray, eps: float,
-                       slack: float = 0.0) -> np.ndarray:
-    """c_k = min(√(2ε·b_kᵀH⁻¹b_k), F_k − d_k + slack), (K,).
+                       slack: float = 0.0, reach_fraction: float = 1.0) -> np.ndarray:
+    """c_k = min(ρ·√(2ε·b_kᵀH⁻¹b_k), F_k − d_k + slack), (K,).
 
     √(2ε b_kᵀH⁻¹b_k) = −min over the trust region of b_kᵀx, so the cap keeps each linearised
     constraint b_kᵀx + c_k ≤ 0 at worst tangent to the region. slack = 0 for the trust-region
-    problem, ζ for gradient integration (supplement eq. 1).
+    problem, ζ for gradient integration (supplement eq. 1). ρ = reach_fraction (paper: 1);
+    with ρ < 1 a violated constraint asks for only that share of the largest first-order
+    decrease the region allows, which leaves a feasible set of positive size.
     """
     reach = np.sqrt(2.0 * eps * np.clip(S_diag, 0.0, None))
-    return np.minimum(reach, F - d + slack)
+    return np.minimum(reach_fraction * reach, F - d + slack)
 
 
 @dataclass
@@ -573,6 +575,7 @@ def policy_direction(
     zeta: float,
     cg_iters: int = 10,
     feasibility_margin: float = _FEASIBILITY_MARGIN,
+    reach_fraction: float = 1.0,
 ) -> StepDirection:
     """SDAC policy-update direction (supplement A.6, with gradient integration A.1).
 
@@ -586,6 +589,9 @@ def policy_direction(
         zeta: slack ζ ≥ 0 of gradient integration (paper: min_k d_k).
         cg_iters: CG iterations for the single batched solve H⁻¹[g, B].
         feasibility_margin: feasible when ½‖x_min‖²_H ≤ (1 − margin) ε (see module constant).
+        reach_fraction: ρ in (0, 1], the cap of the trust-region offsets
+            c_k = min(ρ·√(2ε b_kᵀH⁻¹b_k), F_k − d_k) (paper: 1; see SDACConfig.reach_fraction).
+            Gradient integration keeps the paper's cap.
 
     Returns:
         StepDirection (kind 'trust_region', 'recovery' or 'none'); the line search picks the
@@ -596,6 +602,8 @@ def policy_direction(
         (data problems) do not raise: they give kind 'none' (zero step) with a RuntimeWarning.
     """
     _check_scalars(eps, zeta, cg_iters)
+    if not 0.0 < float(reach_fraction) <= 1.0:
+        raise ValueError(f'reach_fraction must be in (0, 1], got {reach_fraction}')
     F = _as_vector(F, 'F')
     d = _as_vector(d, 'd')
     K = _check_shapes(g, B, F, d)
@@ -622,8 +630,8 @@ def policy_direction(
     if q < 0:
         return _none_step(g, K, f'negative gᵀH⁻¹g = {q:.3g} (H not positive definite?)', info)
 
-    # Trust-region offsets c_k = min(√(2ε b_kᵀH⁻¹b_k), F_k − d_k).
-    c = constraint_offsets(np.diag(S), F, d, eps)
+    # Trust-region offsets c_k = min(ρ·√(2ε b_kᵀH⁻¹b_k), F_k − d_k).
+    c = constraint_offsets(np.diag(S), F, d, eps, reach_fraction=reach_fraction)
     info['c_trust_region'] = c
 
     # Feasibility: the smallest step meeting all linearised constraints, x_min = −H⁻¹Bλ_f
