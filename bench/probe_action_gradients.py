@@ -17,9 +17,10 @@ training ranges:
    The table shows the per-step cost rates and reward. If the critic's action gradient is
    informative, `descent` has a lower cost k than `none`, `random` and `ascent`.
 2. **The policy step**: one `SDAC.update` from the checkpoint (its replay, its settings, with
-   `--policy-states/--policy-window/--cg-iters` overrides), then on on-policy states the
-   action change Δa(s) = tanh μ'(s) − tanh μ(s) against the per-state descent direction
-   −∇_a F_k: mean and median cosine and the share of states where it is positive, and ‖Δa‖.
+   `--policy-states/--policy-window/--cg-iters/--fisher-subsample/--reach-fraction`
+   overrides), then on on-policy states the action change Δa(s) = tanh μ'(s) − tanh μ(s)
+   against the per-state descent direction −∇_a F_k: mean and median cosine and the share of
+   states where it is positive, and ‖Δa‖; and against the reward critics' ascent ∇_a Q_R.
    The step is the natural-gradient realisation of the critics' gradients in the actor's
    parameters; a cosine near 0 means it does not move the actions the way the critics ask.
 
@@ -31,6 +32,7 @@ policy states from the newest 8,000 replay steps).
 Usage: python bench/probe_action_gradients.py CHECKPOINT RUN_CONFIG [--signal 1] [--eps 0.015]
        [--robots 32] [--steps 300] [--seed 5] [--modes none,descent,ascent,random,reward]
        [--no-step] [--policy-states N] [--policy-window N] [--cg-iters N]
+       [--fisher-subsample F] [--reach-fraction R]
 """
 from __future__ import annotations
 
@@ -129,16 +131,20 @@ def step_alignment(agent: SDAC, task: dict, robot: str, signal: int, n: int, see
     with torch.no_grad():
         a0 = torch.tanh(agent.actor.dist_params(o)[0])
     descent = -unit_action_gradient(agent, o, a0, signal)
+    ascent_r = unit_action_gradient(agent, o, a0, 0)           # the reward critics' ascent
     stats = agent.update()
     with torch.no_grad():
         delta = torch.tanh(agent.actor.dist_params(o)[0]) - a0
     cos = row_cosines(delta, descent)
+    cos_r = row_cosines(delta, ascent_r)
     return {'kind': ('recovery' if stats.get('step/recovery') else
                      'trust region' if stats.get('step/trust_region') else 'none'),
             'kl': stats.get('kl', float('nan')), 'F': stats.get(f'F/{signal - 1}', float('nan')),
             'd': stats.get(f'd/{signal - 1}', float('nan')),
             'delta_norm': float(delta.norm(dim=1).mean()), 'cos_mean': float(cos.mean()),
-            'cos_median': float(cos.median()), 'cos_positive': float((cos > 0).float().mean())}
+            'cos_median': float(cos.median()), 'cos_positive': float((cos > 0).float().mean()),
+            'cos_reward_mean': float(cos_r.mean()),
+            'cos_reward_positive': float((cos_r > 0).float().mean())}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -155,6 +161,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--policy-states', type=int, default=None)
     p.add_argument('--policy-window', type=int, default=None)
     p.add_argument('--cg-iters', type=int, default=None)
+    p.add_argument('--fisher-subsample', type=float, default=None)
+    p.add_argument('--reach-fraction', type=float, default=None)
     args = p.parse_args(argv)
     from sdac_ros.training import TrainConfig
     run = TrainConfig.from_yaml(args.config)
@@ -172,14 +180,18 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_step:
         over = {k: v for k, v in (('policy_states', args.policy_states),
                                   ('policy_window', args.policy_window),
-                                  ('cg_iters', args.cg_iters)) if v is not None}
+                                  ('cg_iters', args.cg_iters),
+                                  ('fisher_subsample', args.fisher_subsample),
+                                  ('reach_fraction', args.reach_fraction)) if v is not None}
         if over:
             agent.cfg = dataclasses.replace(agent.cfg, **over)
         s = step_alignment(agent, task, run.robot, args.signal, args.robots, args.seed)
         print(f"  policy step ({s['kind']}, KL {s['kl']:.4f}, F {s['F']:.3g} / d {s['d']:.3g}"
               f"{', ' + str(over) if over else ''}): |Δa| {s['delta_norm']:.2e}, "
               f"cos(Δa, −∇_a F) mean {s['cos_mean']:.3f} median {s['cos_median']:.3f}, "
-              f"positive on {s['cos_positive']:.0%} of the states")
+              f"positive on {s['cos_positive']:.0%} of the states; "
+              f"cos(Δa, ∇_a Q_R) mean {s['cos_reward_mean']:.3f}, positive on "
+              f"{s['cos_reward_positive']:.0%}")
     return 0
 
 
