@@ -17,10 +17,12 @@ training ranges:
    The table shows the per-step cost rates and reward. If the critic's action gradient is
    informative, `descent` has a lower cost k than `none`, `random` and `ascent`.
 2. **The policy step**: one `SDAC.update` from the checkpoint (its replay, its settings, with
-   `--policy-states/--policy-window/--cg-iters/--fisher-subsample/--reach-fraction`
-   overrides), then on on-policy states the action change Δa(s) = tanh μ'(s) − tanh μ(s)
+   `--policy-states/--policy-window/--cg-iters/--fisher-subsample/--reach-fraction/
+   --policy-frozen` overrides), then on on-policy states the action change Δa(s) = tanh μ'(s) − tanh μ(s)
    against the per-state descent direction −∇_a F_k: mean and median cosine and the share of
-   states where it is positive, and ‖Δa‖; and against the reward critics' ascent ∇_a Q_R.
+   states where it is positive, and ‖Δa‖; and against the reward critics' ascent ∇_a Q_R;
+   also the cosines with every state's vectors stacked (a state counts by the size of its
+   gradient) and the first-order change of the per-state risk and reward that Δa makes.
    The step is the natural-gradient realisation of the critics' gradients in the actor's
    parameters; a cosine near 0 means it does not move the actions the way the critics ask.
 
@@ -32,7 +34,7 @@ policy states from the newest 8,000 replay steps).
 Usage: python bench/probe_action_gradients.py CHECKPOINT RUN_CONFIG [--signal 1] [--eps 0.015]
        [--robots 32] [--steps 300] [--seed 5] [--modes none,descent,ascent,random,reward]
        [--no-step] [--policy-states N] [--policy-window N] [--cg-iters N]
-       [--fisher-subsample F] [--reach-fraction R]
+       [--fisher-subsample F] [--reach-fraction R] [--policy-frozen act|drop|fixed]
 """
 from __future__ import annotations
 
@@ -63,12 +65,24 @@ def risk_per_state(agent: SDAC, obs_n: torch.Tensor, a: torch.Tensor, signal: in
     return mean + sigma_alpha(agent.cfg.risk_level) * z.std(dim=(0, 2))
 
 
+def action_gradient(agent: SDAC, obs_n: torch.Tensor, a0: torch.Tensor, signal: int
+                    ) -> torch.Tensor:
+    """∇_a of risk_per_state at a₀ (N, A)."""
+    a = a0.detach().clone().requires_grad_(True)
+    (g,) = torch.autograd.grad(risk_per_state(agent, obs_n, a, signal).sum(), a)
+    return g
+
+
 def unit_action_gradient(agent: SDAC, obs_n: torch.Tensor, a0: torch.Tensor, signal: int
                          ) -> torch.Tensor:
     """∇_a of risk_per_state at a₀, normalised per state (N, A)."""
-    a = a0.detach().clone().requires_grad_(True)
-    (g,) = torch.autograd.grad(risk_per_state(agent, obs_n, a, signal).sum(), a)
+    g = action_gradient(agent, obs_n, a0, signal)
     return g / (g.norm(dim=1, keepdim=True) + 1e-12)
+
+
+def global_cosine(x: torch.Tensor, y: torch.Tensor) -> float:
+    """Cosine between x and y stacked over all states (each state weighted by its norms)."""
+    return float((x * y).sum() / (x.norm() * y.norm() + 1e-30))
 
 
 def row_cosines(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
@@ -130,13 +144,17 @@ def step_alignment(agent: SDAC, task: dict, robot: str, signal: int, n: int, see
     o = agent.normalizer.normalize(torch.as_tensor(np.concatenate(seen), dtype=torch.float32))
     with torch.no_grad():
         a0 = torch.tanh(agent.actor.dist_params(o)[0])
-    descent = -unit_action_gradient(agent, o, a0, signal)
-    ascent_r = unit_action_gradient(agent, o, a0, 0)           # the reward critics' ascent
+    grad_f = action_gradient(agent, o, a0, signal)
+    grad_r = action_gradient(agent, o, a0, 0)                  # the reward critics' ascent
+    descent = -grad_f / (grad_f.norm(dim=1, keepdim=True) + 1e-12)
+    ascent_r = grad_r / (grad_r.norm(dim=1, keepdim=True) + 1e-12)
     stats = agent.update()
     with torch.no_grad():
         delta = torch.tanh(agent.actor.dist_params(o)[0]) - a0
     cos = row_cosines(delta, descent)
     cos_r = row_cosines(delta, ascent_r)
+    # first-order change of the summed per-state risk and reward over these states
+    d_f, d_r = float((grad_f * delta).sum()), float((grad_r * delta).sum())
     return {'kind': ('recovery' if stats.get('step/recovery') else
                      'trust region' if stats.get('step/trust_region') else 'none'),
             'kl': stats.get('kl', float('nan')), 'F': stats.get(f'F/{signal - 1}', float('nan')),
@@ -144,7 +162,10 @@ def step_alignment(agent: SDAC, task: dict, robot: str, signal: int, n: int, see
             'delta_norm': float(delta.norm(dim=1).mean()), 'cos_mean': float(cos.mean()),
             'cos_median': float(cos.median()), 'cos_positive': float((cos > 0).float().mean()),
             'cos_reward_mean': float(cos_r.mean()),
-            'cos_reward_positive': float((cos_r > 0).float().mean())}
+            'cos_reward_positive': float((cos_r > 0).float().mean()),
+            'cos_global': global_cosine(delta, -grad_f), 'cos_reward_global':
+            global_cosine(delta, grad_r), 'dF_first_order': d_f / len(o),
+            'dQ_first_order': d_r / len(o)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -163,6 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--cg-iters', type=int, default=None)
     p.add_argument('--fisher-subsample', type=float, default=None)
     p.add_argument('--reach-fraction', type=float, default=None)
+    p.add_argument('--policy-frozen', choices=('act', 'drop', 'fixed'), default=None)
     args = p.parse_args(argv)
     from sdac_ros.training import TrainConfig
     run = TrainConfig.from_yaml(args.config)
@@ -182,7 +204,8 @@ def main(argv: list[str] | None = None) -> int:
                                   ('policy_window', args.policy_window),
                                   ('cg_iters', args.cg_iters),
                                   ('fisher_subsample', args.fisher_subsample),
-                                  ('reach_fraction', args.reach_fraction)) if v is not None}
+                                  ('reach_fraction', args.reach_fraction),
+                                  ('policy_frozen', args.policy_frozen)) if v is not None}
         if over:
             agent.cfg = dataclasses.replace(agent.cfg, **over)
         s = step_alignment(agent, task, run.robot, args.signal, args.robots, args.seed)
@@ -191,7 +214,10 @@ def main(argv: list[str] | None = None) -> int:
               f"cos(Δa, −∇_a F) mean {s['cos_mean']:.3f} median {s['cos_median']:.3f}, "
               f"positive on {s['cos_positive']:.0%} of the states; "
               f"cos(Δa, ∇_a Q_R) mean {s['cos_reward_mean']:.3f}, positive on "
-              f"{s['cos_reward_positive']:.0%}")
+              f"{s['cos_reward_positive']:.0%}; stacked over the states (weighted by the "
+              f"gradients' size) cos {s['cos_global']:.3f} / {s['cos_reward_global']:.3f}; "
+              f"first-order change per state of the risk {s['dF_first_order']:+.2e}, of Q_R "
+              f"{s['dQ_first_order']:+.2e}")
     return 0
 
 
