@@ -64,7 +64,8 @@ def test_dict_round_trip_and_unknown_key():
     ('critic_hidden', [], 'critic_hidden'), ('critic_lr', 'fast', 'critic_lr'),
     ('distributional', 1, 'distributional'), ('critic_epochs', 2.5, 'critic_epochs'),
     ('cost_limits', [0.1, -1], 'cost_limits'), ('fisher_subsample', 0.0, 'fisher'),
-    ('obs_norm_min_std', -0.01, 'obs_norm_min_std'),
+    ('obs_norm_min_std', -0.01, 'obs_norm_min_std'), ('reach_fraction', 0.0, 'reach_fraction'),
+    ('reach_fraction', 1.5, 'reach_fraction'),
 ])
 def test_validation(key, value, match):
     with pytest.raises(ValueError, match=match):
