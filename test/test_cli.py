@@ -143,9 +143,13 @@ def test_video_renders_a_gif(run_dir, tmp_path):
     out = tmp_path / 'v.gif'
     proc = subprocess.run([sys.executable, '-m', 'sdac_ros.training.video', '--robot',
                            'mini_cheetah', '--policy', str(run_dir / 'checkpoint.safetensors'),
-                           '--out', str(out), '--width', '64', '--height', '48', '--fps', '2'],
+                           '--out', str(out), '--width', '64', '--height', '48', '--fps', '2',
+                           '--seed', '3'],
                           env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
+    # the summary names the seed and whether (and when) the robot fell
+    assert '(seed 3, ' in proc.stdout
+    assert 'no fall' in proc.stdout or 'the robot fell at' in proc.stdout
     from PIL import Image
     with Image.open(out) as im:
         assert im.n_frames > 10 and im.size == (64, 48)

@@ -305,7 +305,7 @@ def test_realtime_mode_runs_at_wall_rate():
 
 @pytest.mark.parametrize('robot,vx,min_dx,min_z', [
     ('laikago_kp200', 1.0, 2.0, 0.3),   # ≈ 0.76 m/s at a 1 m/s command
-    ('cassie', 0.5, 0.2, 0.7),          # the interim policy: ≈ 0.1 m/s at 0.5 m/s
+    ('cassie', 0.5, 0.2, 0.7),          # the interim policy: ≈ 0.2 m/s at 0.5 m/s
 ])
 def test_shipped_policy_walks_in_the_graph(robot, vx, min_dx, min_z):
     """A shipped policy with non-paper task settings (Laikago: mirroring and the levelling

@@ -23,14 +23,18 @@ COMMAND_SEQUENCE = ((4.0, 1.0, 0.0), (4.0, 0.5, 0.5), (4.0, -0.6, 0.0), (3.0, 0.
 def render_policy(policy, robot: str, out: Path, width: int = 320, height: int = 240,
                   fps: int = 10, sequence=COMMAND_SEQUENCE, seed: int = 0,
                   task_overrides: dict | None = None) -> Path:
-    """Run `policy` on one robot through `sequence` and write an animated GIF to `out`."""
+    """Run `policy` on one robot through `sequence` and write an animated GIF to `out`.
+
+    seed: the episode's seed (the reset noise of the standing pose). A robot that falls is
+    frozen from then on (as in training and evaluation), so the GIF's last frames repeat; the
+    summary line says when it fell."""
     os.environ.setdefault('MUJOCO_GL', 'osmesa')
     import mujoco
     from PIL import Image
 
     from sdac_ros.task import LocomotionEnv, TaskConfig
 
-    total_steps = 0
+    total_steps, fell_at = 0, None
     env = LocomotionEnv(robot=robot, num_envs=1, seed=seed,
                         config=TaskConfig(**(task_overrides or {})).for_evaluation(
                             episode_length=10 ** 6))   # the task as scored: no pushes
@@ -52,7 +56,10 @@ def render_policy(policy, robot: str, out: Path, width: int = 320, height: int =
             for _ in range(n):
                 env.commands[:] = (vx, 0.0, wz)
                 obs[:] = env.observe()                  # observation under the new command
-                obs = env.step(policy(obs)).obs
+                res = env.step(policy(obs))
+                obs = res.obs
+                if fell_at is None and res.info['fallen'][0]:
+                    fell_at = (step + 1) * control_dt
                 if step % every == 0:
                     data.qpos[:] = env.fleet.qpos[0]
                     data.qvel[:] = env.fleet.qvel[0]
@@ -68,8 +75,9 @@ def render_policy(policy, robot: str, out: Path, width: int = 320, height: int =
     frames = [f.convert('P', palette=Image.ADAPTIVE, colors=32) for f in frames]
     frames[0].save(out, save_all=True, append_images=frames[1:], loop=0,
                    duration=int(1000 / fps), optimize=True)
-    print(f'sdac-video: {len(frames)} frames of {total_steps} control steps -> {out} '
-          f'({out.stat().st_size / 1e6:.2f} MB)')
+    fall = 'no fall' if fell_at is None else f'the robot fell at {fell_at:.2f} s'
+    print(f'sdac-video: {len(frames)} frames of {total_steps} control steps (seed {seed}, '
+          f'{fall}) -> {out} ({out.stat().st_size / 1e6:.2f} MB)')
     return out
 
 
@@ -86,13 +94,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--width', type=int, default=240)
     p.add_argument('--height', type=int, default=180)
     p.add_argument('--fps', type=int, default=8)
+    p.add_argument('--seed', type=int, default=0,
+                   help='episode seed (reset noise of the standing pose); default 0')
     args = p.parse_args(argv)
     spec = load_robot(args.robot)
     path = Path(args.policy) if args.policy else policies_dir() / f'{spec.name}.safetensors'
     policy = Policy.from_file(path)
     out = Path(args.out) if args.out else Path('docs/media') / f'{spec.name}.gif'
     render_policy(lambda o: policy.act(o, deterministic=True), spec.name, out,
-                  args.width, args.height, args.fps,
+                  args.width, args.height, args.fps, seed=args.seed,
                   task_overrides=policy.info.get('task', {}))
     return 0
 
