@@ -9,7 +9,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import torch
-from scipy.optimize import minimize
+
+from qp_reference import scipy_min_norm
 
 from sdac_ros.agent import trust_region as tr
 from sdac_ros.agent.trust_region import (
@@ -28,16 +29,6 @@ def random_problem(P: int, K: int, seed: int):
     H = A @ A.T / P + 0.3 * np.eye(P)
     B = rng.normal(size=(P, K))
     return rng, H, B
-
-
-def scipy_min_norm(H, B, c):
-    """Reference primal of eq. (1): min ½xᵀHx s.t. b_kᵀx + c_k ≤ 0, by SLSQP."""
-    cons = [{'type': 'ineq', 'fun': lambda x, k=k: -(B[:, k] @ x + c[k]),
-             'jac': lambda x, k=k: -B[:, k]} for k in range(B.shape[1])]
-    res = minimize(lambda x: 0.5 * x @ H @ x, np.zeros(H.shape[0]), jac=lambda x: H @ x,
-                   constraints=cons, method='SLSQP', options=dict(ftol=1e-16, maxiter=1000))
-    assert res.success, res.message
-    return res.x
 
 
 # ---------------------------------------------------------------------------------------------

@@ -15,6 +15,8 @@ from scipy.optimize import minimize
 from torch import nn
 from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
+import qp_reference
+
 from sdac_ros.agent import trust_region as tr
 from sdac_ros.agent.trust_region import (
     conjugate_gradient,
@@ -119,14 +121,9 @@ def scipy_trust_region(H, g, B, c, eps, seeds=6):
 
 
 def scipy_min_norm(H, B, c):
-    """Reference: min ½xᵀHx s.t. Bᵀx + c ≤ 0 by SLSQP; returns (x, ½xᵀHx)."""
-    P = H.shape[0]
-    cons = [{'type': 'ineq', 'fun': lambda x, k=k: -(B[:, k] @ x + c[k]),
-             'jac': lambda x, k=k: -B[:, k]} for k in range(B.shape[1])]
-    res = minimize(lambda x: 0.5 * x @ H @ x, np.zeros(P), jac=lambda x: H @ x,
-                   constraints=cons, method='SLSQP', options=dict(ftol=1e-16, maxiter=1000))
-    assert res.success, res.message
-    return res.x, 0.5 * res.x @ H @ res.x
+    """Reference: min ½xᵀHx s.t. Bᵀx + c ≤ 0 (SLSQP, KKT-certified); returns (x, ½xᵀHx)."""
+    x = qp_reference.scipy_min_norm(H, B, c)
+    return x, 0.5 * x @ H @ x
 
 
 def make_instance(P: int, K: int, seed: int, eps: float, u_low: float, u_high: float):
