@@ -146,13 +146,11 @@ def step_alignment(agent: SDAC, task: dict, robot: str, signal: int, n: int, see
         a0 = torch.tanh(agent.actor.dist_params(o)[0])
     grad_f = action_gradient(agent, o, a0, signal)
     grad_r = action_gradient(agent, o, a0, 0)                  # the reward critics' ascent
-    descent = -grad_f / (grad_f.norm(dim=1, keepdim=True) + 1e-12)
-    ascent_r = grad_r / (grad_r.norm(dim=1, keepdim=True) + 1e-12)
     stats = agent.update()
     with torch.no_grad():
         delta = torch.tanh(agent.actor.dist_params(o)[0]) - a0
-    cos = row_cosines(delta, descent)
-    cos_r = row_cosines(delta, ascent_r)
+    cos = row_cosines(delta, -grad_f)       # against the per-state descent of F
+    cos_r = row_cosines(delta, grad_r)      # against the reward critics' ascent
     # first-order change of the summed per-state risk and reward over these states
     d_f, d_r = float((grad_f * delta).sum()), float((grad_r * delta).sum())
     return {'kind': ('recovery' if stats.get('step/recovery') else
