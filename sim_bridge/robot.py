@@ -80,6 +80,9 @@ field (joint ranges, kd, torque limits, timestep) must still agree with the MJCF
     base: laikago.yaml
     kp: [200, 200, ...]              # the MJCF's actuators get kp 200 instead of 100
 
+A variant keeps the names of its base chain (RobotSpec.bases), so a policy trained on a base
+robot can warm-start training on the variant (TrainConfig.init_policy).
+
 A model may hold passive joints besides the actuated ones. Those tied to an actuated joint
 by a linear MJCF joint equality (a closed linkage such as cassie_coupled.xml's tarsus) are
 set from it wherever a pose is written (sim_bridge.couplings); they are never in the
@@ -193,6 +196,10 @@ class RobotSpec:
     """The YAML file this spec was read from."""
     actuator_kp_from_yaml: bool = False
     """True for a variant that overrides `kp`: the model's position actuators get `kp`."""
+    bases: tuple[str, ...] = ()
+    """For a variant, the names of the robots it inherits from (its `base` chain), nearest
+    first; () for a robot of its own. A policy of a base robot may warm-start training on
+    the variant (TrainConfig.init_policy): same joints, observation and action layout."""
     mirror: Mirror | None = None
     """The left/right mirror image (optional YAML field `mirror`), or None."""
     ankle_joints: tuple[int, ...] | None = None
@@ -343,12 +350,14 @@ def _resolve_model(model: Any, yaml_path: Path) -> Path:
                             f'(looked in {", ".join(str(c) for c in candidates)})')
 
 
-def _read_with_base(path: Path, depth: int = 0) -> tuple[dict[str, Any], bool]:
-    """The YAML's fields with those of its `base` chain filled in, and whether a variant in
-    the chain overrides kp (which the model then takes)."""
+def _read_with_base(path: Path,
+                    depth: int = 0) -> tuple[dict[str, Any], bool, tuple[str, ...]]:
+    """The YAML's fields with those of its `base` chain filled in, whether a variant in
+    the chain overrides kp (which the model then takes), and the names (file stems) of the
+    chain's base robots, nearest first."""
     raw = dict(_read_yaml(path))
     if 'base' not in raw:
-        return raw, False
+        return raw, False, ()
     if depth >= 8:
         raise RobotConfigError(f'{path}: field \'base\': more than 8 levels of base robots '
                                '(a cycle?)')
@@ -360,11 +369,11 @@ def _read_with_base(path: Path, depth: int = 0) -> tuple[dict[str, Any], bool]:
     base_path = _resolve_yaml(rel)
     if base_path == path:
         raise RobotConfigError(f'{path}: field \'base\': a robot cannot be its own base')
-    merged, kp_override = _read_with_base(base_path, depth + 1)
+    merged, kp_override, bases = _read_with_base(base_path, depth + 1)
     if 'model' in merged and 'model' not in raw:   # the base's model, relative to the base
         merged['model'] = str(_resolve_model(merged['model'], base_path))
     merged.update(raw)
-    return merged, kp_override or 'kp' in raw
+    return merged, kp_override or 'kp' in raw, (base_path.stem, *bases)
 
 
 def model_spec(spec: RobotSpec):
@@ -391,7 +400,7 @@ def load_robot(name_or_path: str | Path) -> RobotSpec:
     disagreement with the MJCF model; names the field and the file).
     """
     path = _resolve_yaml(name_or_path)
-    raw, kp_from_yaml = _read_with_base(path)
+    raw, kp_from_yaml, bases = _read_with_base(path)
     r = _Reader(raw, path)
     unknown = sorted(set(r.raw) - set(REQUIRED_FIELDS) - set(OPTIONAL_FIELDS))
     if unknown:
@@ -464,7 +473,8 @@ def load_robot(name_or_path: str | Path) -> RobotSpec:
         gait_phase_offsets=phases, com_height_threshold=b,
         tilt_threshold=math.radians(tilt_deg), command_ranges=command_ranges,
         init_height=init_height, fall_height=fall_height, timestep=timestep,
-        substeps=substeps, source=path, actuator_kp_from_yaml=kp_from_yaml)
+        substeps=substeps, source=path, actuator_kp_from_yaml=kp_from_yaml,
+        bases=bases)
     model = _compile(spec)
     check_against_model(spec, model)
     # the optional fields, read once the names are known to be the model's

@@ -232,6 +232,7 @@ def test_variant_inherits_its_base_and_writes_kp_into_the_model(tmp_path):
                                    'init_height': float(base.init_height)}))
     spec = load_robot(var)
     assert spec.name == 'stiff' and spec.model_path == base.model_path
+    assert spec.bases == ('laikago',) and base.bases == ()
     assert spec.actuator_kp_from_yaml and not base.actuator_kp_from_yaml
     np.testing.assert_array_equal(spec.kp, 150.0)
     np.testing.assert_array_equal(spec.kd, base.kd)
@@ -248,6 +249,7 @@ def test_variant_inherits_its_base_and_writes_kp_into_the_model(tmp_path):
     var2.write_text(yaml.safe_dump({'base': 'stiff.yaml', 'fall_height': 0.1}))
     s2 = load_robot(var2)
     assert s2.actuator_kp_from_yaml and s2.fall_height == 0.1
+    assert s2.bases == ('stiff', 'laikago')                 # nearest first
     np.testing.assert_array_equal(build_model(s2).actuator_gainprm[:, 0], 150.0)
     var3 = tmp_path / 'named.yaml'
     var3.write_text(yaml.safe_dump({'base': 'mini_cheetah'}))

@@ -451,6 +451,20 @@ def test_warm_start_from_a_policy_file_with_critic_warmup(tmp_path, caplog):
     wide.sdac['actor_hidden'] = (32, 32)
     with pytest.raises(ValueError, match='does not match'):
         Trainer(wide)
+    # a variant of the policy's robot (its `base` chain) may start from it; another may not
+    stiff = tmp_path / 'mini_cheetah_stiff.yaml'
+    stiff.write_text(f'base: mini_cheetah\nkp: {[30.0] * 12}\n')
+    var = tiny(tmp_path / 'v', 10, init_policy=str(pol_path))
+    var.robot = str(stiff)
+    with caplog.at_level('INFO'):
+        tv = Trainer(var)
+    assert 'variant' in caplog.text
+    torch.testing.assert_close(actor_params(tv), theta0)
+    tv.close()
+    other = tiny(tmp_path / 'o', 10, init_policy=str(pol_path))
+    other.robot = 'laikago'
+    with pytest.raises(ValueError, match="policy for 'mini_cheetah'"):
+        Trainer(other)
 
 
 def test_a_resumed_run_steps_at_its_checkpoint_rate(tmp_path):

@@ -81,7 +81,9 @@ class TrainConfig:
     policy file, e.g. a shipped `policies/<robot>.safetensors` or a run's candidate, when
     run_dir has no checkpoint yet; critics, optimisers and replay start fresh (what a policy
     file does not hold). Pair with `critic_warmup_updates` so the fresh critics learn the
-    policy's values before they steer it. The architecture must match. None: off."""
+    policy's values before they steer it. The architecture must match, and the policy's robot
+    must be this run's robot or one it is a variant of (RobotSpec.bases: e.g. the shipped
+    Cassie policy on a stiffer-PD Cassie). None: off."""
     critic_warmup_updates: int = 0
     """This run_dir's first this many updates train the critics only (no policy step): for
     `init_policy`, whose critics start untrained, or for an `init_from` branch whose critics

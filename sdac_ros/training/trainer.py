@@ -302,8 +302,12 @@ class Trainer:
         policy = Policy.from_file(src)                       # FileNotFoundError / ValueError
         robot = policy.info.get('robot')
         if robot is not None and robot != self.spec.name:
-            raise ValueError(f'init_policy: {src} is a policy for {robot!r}, this run trains '
-                             f'{self.spec.name!r}')
+            if robot not in self.spec.bases:
+                raise ValueError(f'init_policy: {src} is a policy for {robot!r}, this run '
+                                 f'trains {self.spec.name!r}')
+            # a variant of the policy's robot (its `base` chain): same joints and layouts
+            log.info('init_policy: %s is a policy for %r, which %r is a variant of',
+                     src, robot, self.spec.name)
         self.agent.load_policy(policy.tensors())
         # the task settings the policy was trained with, as they are scored: the training-only
         # fields (TaskConfig.TRAINING_ONLY: command focus, pushes, assist, tilt surrogate)
