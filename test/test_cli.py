@@ -77,6 +77,14 @@ def test_eval_refuses_a_policy_of_another_robot_and_bad_seeds(run_dir, capsys):
     capsys.readouterr()
     assert eval_main(['--robot', 'laikago', '--policy', ckpt]) == 2
     assert "trained on robot 'mini_cheetah'" in capsys.readouterr().err
+    # a variant of the policy's robot (its `base` chain) is scored with it, and says so
+    stiff = run_dir.parent / 'mini_cheetah_stiff.yaml'
+    stiff.write_text(f'base: mini_cheetah\nkp: {[30.0] * 12}\n')
+    assert eval_main(['--robot', str(stiff), '--policy', ckpt, '--episodes', '1',
+                      '--steps', '5']) == 0
+    out = capsys.readouterr()
+    assert "'mini_cheetah_stiff' is a variant of it" in out.err
+    assert 'mini_cheetah_stiff:' in out.out
     assert eval_main(['--robot', 'mini_cheetah', '--policy', ckpt, '--seeds', '1,x']) == 2
     assert '--seeds' in capsys.readouterr().err
     assert eval_main(['--robot', 'mini_cheetah', '--policy', ckpt, '--seeds', '1,2',

@@ -185,7 +185,9 @@ def main(argv: list[str] | None = None) -> int:
     from sim_bridge.paths import policies_dir
 
     p = argparse.ArgumentParser(prog='sdac-eval', description=__doc__.splitlines()[0])
-    p.add_argument('--robot', default='mini_cheetah')
+    p.add_argument('--robot', default='mini_cheetah',
+                   help='robot name or robot YAML; a variant (`base:` chain) also takes '
+                        'its base robot\'s policies')
     p.add_argument('--policy', nargs='+', action='extend', default=None,
                    help='policy or checkpoint .safetensors, one or more; repeating the flag '
                         'adds more (default: policies/<robot>.safetensors)')
@@ -219,9 +221,14 @@ def main(argv: list[str] | None = None) -> int:
         policy = Policy.from_file(path)
         trained_on = policy.info.get('robot')
         if trained_on is not None and trained_on != spec.name:
-            print(f'sdac-eval: {path} was trained on robot {trained_on!r}, not '
-                  f'{spec.name!r} (pass --robot {trained_on})', file=sys.stderr)
-            return 2
+            if trained_on not in spec.bases:
+                print(f'sdac-eval: {path} was trained on robot {trained_on!r}, not '
+                      f'{spec.name!r} (pass --robot {trained_on})', file=sys.stderr)
+                return 2
+            # a variant of the policy's robot (RobotSpec.bases): same joints and layouts,
+            # other model data (e.g. PD gains); scored on the variant, as asked
+            print(f'sdac-eval: {path} was trained on {trained_on!r}; {spec.name!r} is a '
+                  f'variant of it', file=sys.stderr)
         task_overrides = policy.info.get('task', {})
         runs = [(seed, evaluate(lambda o: policy.act(o, deterministic=True), robot=args.robot,
                                 episodes=args.episodes, steps=args.steps, seed=seed,
