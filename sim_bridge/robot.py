@@ -81,7 +81,8 @@ field (joint ranges, kd, torque limits, timestep) must still agree with the MJCF
     kp: [200, 200, ...]              # the MJCF's actuators get kp 200 instead of 100
 
 A variant keeps the names of its base chain (RobotSpec.bases), so a policy trained on a base
-robot can warm-start training on the variant (TrainConfig.init_policy).
+robot can warm-start training on the variant (TrainConfig.init_policy) and be scored on it
+(`sdac-eval`); RobotSpec.takes_policy_of says which policies fit.
 
 A model may hold passive joints besides the actuated ones. Those tied to an actuated joint
 by a linear MJCF joint equality (a closed linkage such as cassie_coupled.xml's tarsus) are
@@ -199,7 +200,8 @@ class RobotSpec:
     bases: tuple[str, ...] = ()
     """For a variant, the names of the robots it inherits from (its `base` chain), nearest
     first; () for a robot of its own. A policy of a base robot may warm-start training on
-    the variant (TrainConfig.init_policy): same joints, observation and action layout."""
+    the variant and be scored on it (`takes_policy_of`): same joints, observation and action
+    layout."""
     mirror: Mirror | None = None
     """The left/right mirror image (optional YAML field `mirror`), or None."""
     ankle_joints: tuple[int, ...] | None = None
@@ -221,6 +223,11 @@ class RobotSpec:
     def control_dt(self) -> float:
         """Control period = substeps × timestep, s."""
         return self.substeps * self.timestep
+
+    def takes_policy_of(self, robot: str) -> bool:
+        """Whether a policy trained on `robot` (a name) fits this robot: it is this robot or
+        one in its base chain (same joints, observation and action layout)."""
+        return robot == self.name or robot in self.bases
 
 
 def known_robots() -> list[str]:

@@ -221,12 +221,11 @@ def main(argv: list[str] | None = None) -> int:
         policy = Policy.from_file(path)
         trained_on = policy.info.get('robot')
         if trained_on is not None and trained_on != spec.name:
-            if trained_on not in spec.bases:
+            if not spec.takes_policy_of(trained_on):
                 print(f'sdac-eval: {path} was trained on robot {trained_on!r}, not '
                       f'{spec.name!r} (pass --robot {trained_on})', file=sys.stderr)
                 return 2
-            # a variant of the policy's robot (RobotSpec.bases): same joints and layouts,
-            # other model data (e.g. PD gains); scored on the variant, as asked
+            # a variant of the policy's robot: scored on the variant, as asked
             print(f'sdac-eval: {path} was trained on {trained_on!r}; {spec.name!r} is a '
                   f'variant of it', file=sys.stderr)
         task_overrides = policy.info.get('task', {})

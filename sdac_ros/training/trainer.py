@@ -302,10 +302,9 @@ class Trainer:
         policy = Policy.from_file(src)                       # FileNotFoundError / ValueError
         robot = policy.info.get('robot')
         if robot is not None and robot != self.spec.name:
-            if robot not in self.spec.bases:
+            if not self.spec.takes_policy_of(robot):
                 raise ValueError(f'init_policy: {src} is a policy for {robot!r}, this run '
                                  f'trains {self.spec.name!r}')
-            # a variant of the policy's robot (its `base` chain): same joints and layouts
             log.info('init_policy: %s is a policy for %r, which %r is a variant of',
                      src, robot, self.spec.name)
         self.agent.load_policy(policy.tensors())
