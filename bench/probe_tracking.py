@@ -25,6 +25,7 @@ import numpy as np
 
 from sdac_ros.agent import Policy
 from sdac_ros.task import LocomotionEnv, TaskConfig, reward
+from sim_bridge.robot import load_policy_robot
 
 STARTUP = 50      # control steps counted as the start-up from standing (1 s at 50 Hz)
 
@@ -34,7 +35,7 @@ def run(policy: Policy, seed: int, scale: float = 1.0, episodes: int = 20,
     """sdac-eval's episodes with the policy shown v_x^cmd·scale; scored on the true command.
     At scale 1 the return and RMS are sdac-eval's (same environment, seed and actions)."""
     cfg = TaskConfig(**policy.info.get('task', {})).for_evaluation(episode_length=steps)
-    env = LocomotionEnv(policy.info['robot'], num_envs=episodes, config=cfg, seed=seed)
+    env = LocomotionEnv(load_policy_robot(policy.info), num_envs=episodes, config=cfg, seed=seed)
     try:
         env.reset(seed=seed)
         true = env.commands.copy()                  # (N, 3): the evaluation's commands

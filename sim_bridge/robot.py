@@ -105,7 +105,7 @@ import yaml
 from sim_bridge.paths import models_dir, robots_dir
 
 __all__ = ['RobotSpec', 'RobotConfigError', 'UnknownRobotError', 'load_robot', 'known_robots',
-           'check_against_model', 'model_spec', 'spec_summary', 'REQUIRED_FIELDS',
+           'check_against_model', 'model_spec', 'load_policy_robot', 'spec_summary', 'REQUIRED_FIELDS',
            'COMMAND_KEYS', 'OPTIONAL_FIELDS', 'Mirror']
 
 # YAML fields, all required (see the module docstring for units and meaning)
@@ -500,6 +500,28 @@ def load_robot(name_or_path: str | Path) -> RobotSpec:
         spec = dataclasses.replace(spec, **extra)
         check_against_model(spec, model)
     return spec
+
+
+def load_policy_robot(info: Mapping[str, Any]) -> RobotSpec:
+    """The RobotSpec a policy was trained on, from its `info` (sdac_ros.agent.Policy.info).
+
+    `info['robot']` is a name in config/robots or a robot YAML path (an agent checkpoint keeps
+    its run's `robot` setting as given). A policy file written by the trainer keeps the robot's
+    name, and, in `robot_file`, the YAML it was trained with: a run on a robot YAML outside
+    config/robots (a variant under runs/, say) is found through it while that file exists.
+    Raises UnknownRobotError naming both when neither resolves, KeyError without `robot`.
+    """
+    name = info['robot']
+    try:
+        return load_robot(name)
+    except UnknownRobotError:
+        file = info.get('robot_file')
+        if file and Path(file).is_file():
+            return load_robot(file)
+        where = f'; the robot YAML it was trained with, {file}, is gone' if file else ''
+        raise UnknownRobotError(
+            f'the policy was trained on robot {name!r}, which is not in {robots_dir()}{where}: '
+            f'pass that robot\'s YAML') from None
 
 
 def _read_placement(r: _Reader, joint_names, leg_names) -> tuple[tuple[int, ...], ...]:

@@ -12,7 +12,7 @@ import yaml
 
 from sim_bridge.paths import robots_dir
 from sim_bridge.robot import (REQUIRED_FIELDS, RobotConfigError, RobotSpec, UnknownRobotError,
-                              known_robots, load_robot)
+                              known_robots, load_policy_robot, load_robot)
 
 ROBOTS = known_robots()
 # identifiers of the public code's models that our own models must never reuse
@@ -264,6 +264,23 @@ def test_shipped_laikago_kp200_variant():
     np.testing.assert_array_equal(base.kp, 100.0)
     for f in ('q_lower', 'q_upper', 'default_q', 'kd', 'torque_limit'):
         np.testing.assert_array_equal(getattr(spec, f), getattr(base, f))
+
+
+def test_a_policy_finds_its_robot_by_name_or_by_the_yaml_it_was_trained_with(tmp_path):
+    """A policy file keeps its robot's name and the YAML trained with (`robot_file`): a
+    variant outside config/robots is found through the file, a lost file is named."""
+    assert load_policy_robot({'robot': 'laikago'}).name == 'laikago'
+    var = tmp_path / 'laikago_soft.yaml'
+    var.write_text(yaml.safe_dump({'base': 'laikago', 'kp': [80.0] * 12}))
+    assert load_policy_robot({'robot': str(var)}).name == 'laikago_soft'   # a checkpoint's
+    spec = load_policy_robot({'robot': 'laikago_soft', 'robot_file': str(var)})
+    assert spec.name == 'laikago_soft' and spec.bases == ('laikago',)
+    np.testing.assert_array_equal(spec.kp, 80.0)
+    var.unlink()
+    with pytest.raises(UnknownRobotError, match="'laikago_soft'.*laikago_soft.yaml, is gone"):
+        load_policy_robot({'robot': 'laikago_soft', 'robot_file': str(var)})
+    with pytest.raises(UnknownRobotError, match="'laikago_soft', which is not in"):
+        load_policy_robot({'robot': 'laikago_soft'})
 
 
 def test_variant_errors_are_named(tmp_path):

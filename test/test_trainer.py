@@ -273,6 +273,11 @@ def test_candidates_keep_the_k_best_safe_evaluations(tmp_path, monkeypatch):
     assert [f.name for f in files] == ['policy_000003000.safetensors',
                                        'policy_000005000.safetensors']
     assert [Policy.from_file(f).info['eval_rms_vx'] for f in files] == [0.4, 0.35]
+    # a kept policy names its robot and the YAML it was trained with (load_policy_robot)
+    from sim_bridge.robot import load_policy_robot
+    info = Policy.from_file(files[0]).info
+    assert info['robot'] == trainer.spec.name and info['robot_file'] == str(trainer.spec.source)
+    assert load_policy_robot(info).name == trainer.spec.name
 
 
 def test_best_checkpoint_branches_from_the_best_evaluation(tmp_path, monkeypatch):

@@ -203,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
                    help='also print one row per episode (command, achieved velocity, error); '
                         'one policy and one seed only')
     args = p.parse_args(argv)
-    from sim_bridge.robot import load_robot
+    from sim_bridge.robot import known_robots, load_robot
     spec = load_robot(args.robot)
     seeds = _seed_list(args.seeds) if args.seeds is not None else [args.seed]
     paths = ([Path(x) for x in args.policy] if args.policy
@@ -222,8 +222,11 @@ def main(argv: list[str] | None = None) -> int:
         trained_on = policy.info.get('robot')
         if trained_on is not None and trained_on != spec.name:
             if not spec.takes_policy_of(trained_on):
+                # a robot outside config/robots: name the YAML it was trained with
+                hint = (trained_on if trained_on in known_robots()
+                        else policy.info.get('robot_file') or trained_on)
                 print(f'sdac-eval: {path} was trained on robot {trained_on!r}, not '
-                      f'{spec.name!r} (pass --robot {trained_on})', file=sys.stderr)
+                      f'{spec.name!r} (pass --robot {hint})', file=sys.stderr)
                 return 2
             # a variant of the policy's robot: scored on the variant, as asked
             print(f'sdac-eval: {path} was trained on {trained_on!r}; {spec.name!r} is a '

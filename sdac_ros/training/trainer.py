@@ -374,7 +374,10 @@ class Trainer:
                                    info=self.policy_metadata()).to_bytes()
 
     def policy_metadata(self) -> dict[str, Any]:
-        return {'robot': self.spec.name, 'preset': self.cfg.preset, 'steps': self.steps,
+        # robot_file: the YAML trained with, so a run on a robot outside config/robots can be
+        # found again (sim_bridge.robot.load_policy_robot)
+        return {'robot': self.spec.name, 'robot_file': str(self.spec.source),
+                'preset': self.cfg.preset, 'steps': self.steps,
                 'task': self.cfg.task, 'seed': self.cfg.seed}
 
     # ------------------------------------------------------------- collection
