@@ -33,8 +33,8 @@ import torch
 
 from sdac_ros.agent import Policy
 from sdac_ros.task import LocomotionEnv, TaskConfig, tilt_cos
-from sim_bridge.robot import load_policy_robot
 from sdac_ros.training.cli import parse_assignments
+from sim_bridge.robot import load_policy_robot
 
 
 def _roll_pitch_deg(quat: np.ndarray) -> tuple[float, float]:
@@ -59,7 +59,8 @@ def speeds(policy: Policy, commands: list[float], n: int, steps: int, seed: int,
     None when all fell, robots fallen)."""
     # as sdac-eval runs them: the task as scored (no training pushes)
     cfg = _task(policy, steps, task_set, resample_commands=False).for_evaluation()
-    env = LocomotionEnv(load_policy_robot(policy.info), num_envs=n * len(commands), config=cfg, seed=seed)
+    env = LocomotionEnv(load_policy_robot(policy.info), num_envs=n * len(commands), config=cfg,
+                        seed=seed)
     try:
         env.reset(seed=seed)
         cmd = np.zeros((env.num_envs, 3))

@@ -35,7 +35,8 @@ def run(policy: Policy, seed: int, scale: float = 1.0, episodes: int = 20,
     """sdac-eval's episodes with the policy shown v_x^cmd·scale; scored on the true command.
     At scale 1 the return and RMS are sdac-eval's (same environment, seed and actions)."""
     cfg = TaskConfig(**policy.info.get('task', {})).for_evaluation(episode_length=steps)
-    env = LocomotionEnv(load_policy_robot(policy.info), num_envs=episodes, config=cfg, seed=seed)
+    env = LocomotionEnv(load_policy_robot(policy.info), num_envs=episodes, config=cfg,
+                        seed=seed)
     try:
         env.reset(seed=seed)
         true = env.commands.copy()                  # (N, 3): the evaluation's commands

@@ -105,8 +105,8 @@ import yaml
 from sim_bridge.paths import models_dir, robots_dir
 
 __all__ = ['RobotSpec', 'RobotConfigError', 'UnknownRobotError', 'load_robot', 'known_robots',
-           'check_against_model', 'model_spec', 'load_policy_robot', 'spec_summary', 'REQUIRED_FIELDS',
-           'COMMAND_KEYS', 'OPTIONAL_FIELDS', 'Mirror']
+           'load_policy_robot', 'check_against_model', 'model_spec', 'spec_summary',
+           'REQUIRED_FIELDS', 'COMMAND_KEYS', 'OPTIONAL_FIELDS', 'Mirror']
 
 # YAML fields, all required (see the module docstring for units and meaning)
 REQUIRED_FIELDS: tuple[str, ...] = (
