@@ -204,8 +204,15 @@ def test_sim_and_policy_flow_at_50hz_of_sim_time(spec):
         rate_js, rate_jc = rate_sim_time(js_run), rate_sim_time(jc_run)
         assert abs(rate_js - 50.0) <= 5.0, rate_js
         assert abs(rate_jc - 50.0) <= 5.0, rate_jc
-        # every command answers a state: its stamp is a state stamp
-        assert set(stamps_ns(jc_run)) <= set(stamps_ns(js))
+        # every command answers a state: its stamp is a state stamp. Counted from the first
+        # state the probe heard: on a loaded machine the states' subscription may match, or
+        # its queue be served, later than the commands' (CI saw commands stamped 3.08 s
+        # against a first heard state at 4.54 s)
+        state_ns = stamps_ns(js)
+        answered = stamps_ns(jc_run)
+        answered = answered[answered >= state_ns.min()]
+        assert answered.size > 25
+        assert set(answered) <= set(state_ns)
         q = np.array([m.position for _, m in jc_run])
         assert list(jc_run[-1][1].name) == list(spec.joint_names)
         assert np.all(np.isfinite(q))
