@@ -622,7 +622,8 @@ def check_against_model(spec: RobotSpec, model=None) -> None:
     geom and foot site exists; actuator i is a position actuator (gain kp, bias -kp, gear 1)
     on joint_names[i]; kd = joint damping + actuator kv; forcerange = ±torque_limit;
     ctrlrange = [q_lower, q_upper]; default_q inside the joint's range; timestep matches;
-    the optional mirror map matches the model's joint axes and anchors.
+    the optional mirror map matches the model's joint axes and anchors; the reset pose
+    (default_q at init_height, upright) stands (`_check_stance`).
     """
     import mujoco
     src = spec.source
@@ -703,6 +704,7 @@ def check_against_model(spec: RobotSpec, model=None) -> None:
         _check_mirror(spec, model, jids, err)
     if spec.ankle_joints is not None:
         _check_ankles(spec, model, jids, err)
+    _check_stance(spec, model, err)
     if spec.placement_joints is not None:
         for joints in spec.placement_joints:
             for leg, j in enumerate(joints):
@@ -710,6 +712,98 @@ def check_against_model(spec: RobotSpec, model=None) -> None:
                     raise err('placement_joints', f'{spec.joint_names[j]} does not move the '
                                                   f'foot site {spec.foot_sites[leg]} of leg '
                                                   f'{spec.leg_names[leg]}')
+
+
+#: reset pose: how far below / above the ground a foot geom's lowest point may be, m
+STANCE_PENETRATION_MAX = 0.002
+STANCE_GAP_MAX = 0.03
+
+
+def _foot_points(model, data, gid: int) -> np.ndarray:
+    """(k, 3) world points that bound foot geom `gid`: a box's 8 corners; a cylinder's two
+    end circles (8 points each); a capsule's as well, plus its two end spheres' lowest
+    points; a sphere's (or any other shape's bounding sphere's) lowest point and its 4
+    horizontal extremes."""
+    import mujoco
+    G = mujoco.mjtGeom
+    t, size = int(model.geom_type[gid]), model.geom_size[gid]
+    p, R = np.asarray(data.geom_xpos[gid]), np.asarray(data.geom_xmat[gid]).reshape(3, 3)
+    if t == int(G.mjGEOM_BOX):
+        local = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * size
+        return p + local @ R.T
+    if t in (int(G.mjGEOM_CAPSULE), int(G.mjGEOM_CYLINDER)):
+        r, h = size[0], size[1]
+        a = np.arange(8) * np.pi / 4
+        ring = np.column_stack([r * np.cos(a), r * np.sin(a)])
+        local = np.concatenate([np.column_stack([ring, np.full(8, z)]) for z in (-h, h)])
+        pts = p + local @ R.T
+        if t == int(G.mjGEOM_CAPSULE):
+            ends = p + np.array([[0.0, 0.0, -h], [0.0, 0.0, h]]) @ R.T
+            pts = np.concatenate([pts, ends - [0.0, 0.0, r]])
+        return pts
+    r = size[0] if t == int(G.mjGEOM_SPHERE) else float(model.geom_rbound[gid])
+    return p + np.array([[0, 0, -r], [r, 0, 0], [-r, 0, 0], [0, r, 0], [0, -r, 0]])
+
+
+def _inside_hull(pt: np.ndarray, pts: np.ndarray) -> bool:
+    """Whether 2-D point `pt` lies in the convex hull of the 2-D points `pts` (monotone
+    chain hull; on the boundary counts as inside)."""
+    P = sorted(set(map(tuple, np.round(pts, 9))))
+    if len(P) < 3:
+        return False
+
+    def half(points):
+        h = []
+        for q in points:
+            while len(h) >= 2 and ((h[-1][0] - h[-2][0]) * (q[1] - h[-2][1])
+                                   - (h[-1][1] - h[-2][1]) * (q[0] - h[-2][0])) <= 0:
+                h.pop()
+            h.append(q)
+        return h[:-1]
+    hull = half(P) + half(P[::-1])                  # counter-clockwise
+    for a, b in zip(hull, hull[1:] + hull[:1]):
+        if (b[0] - a[0]) * (pt[1] - a[1]) - (b[1] - a[1]) * (pt[0] - a[0]) < -1e-12:
+            return False
+    return True
+
+
+def _check_stance(spec: RobotSpec, model, err) -> None:
+    """The reset pose stands: with the base upright at init_height and the joints at
+    default_q (passive joints by their couplings), every foot geom's lowest point is within
+    [-STANCE_PENETRATION_MAX, STANCE_GAP_MAX] of the ground (z = 0), and the centre of mass
+    projects into the convex hull of the foot geoms (the static support polygon). A variant
+    that moves default_q or init_height (a crouch, say) without the other would otherwise
+    reset its robots into the ground, into the air, or toppling."""
+    import mujoco
+    from sim_bridge.couplings import JointCouplings
+    data = mujoco.MjData(model)
+    q = model.qpos0.copy()
+    q[0:3] = (0.0, 0.0, spec.init_height)
+    q[3:7] = (1.0, 0.0, 0.0, 0.0)
+    jq = [model.jnt_qposadr[_mj_id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+          for j in spec.joint_names]
+    q[jq] = spec.default_q
+    JointCouplings(model, spec.joint_names).apply(q[None], q[None, jq])
+    data.qpos[:] = q
+    mujoco.mj_forward(model, data)
+    feet = []
+    for name in spec.foot_geoms:
+        pts = _foot_points(model, data, _mj_id(model, mujoco.mjtObj.mjOBJ_GEOM, name))
+        low = float(pts[:, 2].min())
+        if not -STANCE_PENETRATION_MAX <= low <= STANCE_GAP_MAX:
+            where = 'below' if low < 0 else 'above'
+            raise err('init_height', f'at init_height {spec.init_height} m and default_q the '
+                                     f'foot geom {name!r} reaches {abs(low):.4f} m {where} '
+                                     f'the ground (allowed: {STANCE_PENETRATION_MAX} below, '
+                                     f'{STANCE_GAP_MAX} above); move init_height with '
+                                     f'default_q')
+        feet.append(pts[:, :2])
+    com = data.subtree_com[_mj_id(model, mujoco.mjtObj.mjOBJ_BODY, spec.base_body)]
+    if not _inside_hull(com[:2], np.concatenate(feet)):
+        raise err('default_q', f'the standing pose puts the centre of mass at x, y = '
+                               f'{com[0]:.4f}, {com[1]:.4f} m, outside the support polygon '
+                               f'of the foot geoms {list(spec.foot_geoms)}: the robot '
+                               f'would topple at reset')
 
 
 def _check_ankles(spec: RobotSpec, model, jids, err) -> None:

@@ -307,3 +307,30 @@ def test_variant_errors_are_named(tmp_path):
     bad.write_text(yaml.safe_dump({'base': str(base.source), 'kp': [1.0] * 3}))
     with pytest.raises(RobotConfigError, match="'kp'"):
         load_robot(bad)
+
+
+def test_a_reset_pose_that_cannot_stand_is_rejected(tmp_path):
+    """A variant that moves init_height or default_q alone resets its robots into the
+    ground, into the air or toppling: load_robot names the field (sim_bridge.robot.
+    _check_stance); a crouch that moves both, with the CoM over the soles, loads."""
+    base = load_robot('cassie')
+    var = tmp_path / 'cassie_pose.yaml'
+
+    def variant(**fields):
+        var.write_text(yaml.safe_dump({'base': 'cassie', **fields}))
+        return var
+    with pytest.raises(RobotConfigError, match=r"'init_height'.*0\.0\d+ m above the ground"):
+        load_robot(variant(init_height=float(base.init_height) + 0.05))
+    with pytest.raises(RobotConfigError, match=r"'init_height'.*m below the ground"):
+        load_robot(variant(init_height=float(base.init_height) - 0.02))
+    # hip pitch +0.25 rad on both legs swings the soles forwards, out from under the CoM
+    q = base.default_q.copy()
+    q[[2, 7]] += 0.25
+    with pytest.raises(RobotConfigError, match=r"'default_q'.*outside the support polygon"):
+        load_robot(variant(default_q=q.tolist(), init_height=float(base.init_height) - 0.017))
+    # session 34's crouch (pelvis 0.98 m, soles flat, CoM over their centre) stands
+    crouch = [0.0, 0.0, 0.8362, -1.5903, -1.5397] * 2
+    assert load_robot(variant(default_q=crouch, init_height=0.983)).name == 'cassie_pose'
+    # the quadrupeds' stands as shipped (sphere feet) pass the same check
+    for name in ('mini_cheetah', 'laikago'):
+        load_robot(name)
