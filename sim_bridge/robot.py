@@ -29,7 +29,9 @@ YAML schema (every field required; angles in rad unless the name says otherwise)
       vx: [-1.0, 2.0]                #   forward velocity, m/s
       vy: [0.0, 0.0]                 #   lateral velocity, m/s
       wz: [-0.5, 0.5]                #   yaw rate, rad/s
-    init_height: 0.40                # base height at reset, m
+    init_height: 0.40                # base height at reset, m (with default_q the feet must
+                                     # rest on the ground, within -2 mm / +3 cm, and the
+                                     # CoM over them: checked at load, _check_stance)
     fall_height: 0.15                # base below this height counts as a fall, m
     timestep: 0.002                  # physics step, s (= MJCF option timestep)
     substeps: 10                     # physics steps per control step
