@@ -624,3 +624,84 @@ def test_gated_assist_goes_down_only_while_the_fleet_stays_up(tmp_path, monkeypa
     monkeypatch.setattr(resumed.env, 'step', falling_step)
     assert [r['assist_scale'] for r in run(resumed)] == [0.25]
     assert resumed.assist_scale == 0.5
+
+
+def test_command_curriculum_widens_the_commands_and_a_resumed_run_follows_it(tmp_path,
+                                                                           monkeypatch):
+    """task.command_curriculum_steps T: each round draws its commands times c = c₀ + (1 − c₀)·
+    min(1, steps/T) (logged as command_scale); the gated schedule raises c only after a round
+    in which at most the target share fell, and c is part of the checkpoint."""
+    from sdac_ros.task import TaskConfig
+    round_steps = 4 * 50
+    linear = {'episode_length': 50, 'command_curriculum_steps': 400,
+              'command_curriculum_start': 0.5}
+    seen = []
+
+    def trainer(d, total, resume, task):
+        c = tiny(tmp_path / d, total, resume=resume)
+        c.task = dict(task)
+        t = Trainer(c)
+        real_reset = t.env.reset
+
+        def reset(seed=None):      # the commands each round's episodes got
+            obs = real_reset(seed)
+            seen.append(t.env.commands.copy())
+            return obs
+        monkeypatch.setattr(t.env, 'reset', reset)
+        return t
+
+    rows = run(trainer('a', 4 * round_steps, False, linear))
+    assert [r['command_scale'] for r in rows] == [0.5, 0.75, 1.0, 1.0]
+    from sim_bridge.robot import load_robot
+    vx_lo, vx_hi = load_robot('mini_cheetah').command_ranges['vx']
+    for scale, cmd in zip([0.5, 0.75, 1.0, 1.0], seen):
+        assert np.all(cmd[:, 0] >= scale * vx_lo - 1e-12)
+        assert np.all(cmd[:, 0] <= scale * vx_hi + 1e-12)
+    assert np.abs(seen[0][:, 0]).max() > 0.0
+    # the same seeds at full scale draw the commands divided by the scale (a pure rescaling)
+    plain_rows = run(trainer('full', round_steps, False, {'episode_length': 50}))
+    assert 'command_scale' not in plain_rows[0]
+    np.testing.assert_allclose(seen[0], 0.5 * seen[-1])
+    # gated: up by Δ = (1 − c₀)·round_steps/T while nobody falls, held when the fleet falls
+    cfg = TaskConfig(command_curriculum_steps=800, command_curriculum_start=0.2,
+                     command_curriculum_fall_target=0.1)
+    assert cfg.next_command_scale(0.2, 200, 0.0) == pytest.approx(0.4)
+    assert cfg.next_command_scale(0.4, 200, 0.5) == 0.4
+    assert cfg.next_command_scale(0.9, 200, 0.1) == 1.0
+    gated = {'episode_length': 50, 'command_curriculum_steps': 800,
+             'command_curriculum_start': 0.2, 'command_curriculum_fall_target': 0.1}
+
+    def fleet_falls(t, fallen):      # the fall share the gate sees, set by the test
+        real_step = t.env.step
+
+        def step(actions):
+            res = real_step(actions)
+            res.info['fallen'][:] = fallen
+            return res
+        monkeypatch.setattr(t.env, 'step', step)
+        return t
+
+    rows = run(fleet_falls(trainer('g', 2 * round_steps, False, gated), False))
+    assert [r['command_scale'] for r in rows] == pytest.approx([0.2, 0.4])
+    resumed = trainer('g', 3 * round_steps, True, gated)
+    assert resumed.command_scale == pytest.approx(0.6)
+    fleet_falls(resumed, True)
+    assert [r['command_scale'] for r in run(resumed)] == pytest.approx([0.6])
+    assert resumed.command_scale == pytest.approx(0.6)
+    # the evaluation scores the full ranges
+    assert TaskConfig(**gated).for_evaluation().command_curriculum_steps == 0
+
+
+def test_command_curriculum_bad_settings_raise():
+    from sdac_ros.task import TaskConfig
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match='command_curriculum_steps'):
+            TaskConfig(command_curriculum_steps=bad)
+    for bad in (0.0, -0.5, 1.5, float('nan')):
+        with pytest.raises(ValueError, match='command_curriculum_start'):
+            TaskConfig(command_curriculum_steps=10, command_curriculum_start=bad)
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ValueError, match='command_curriculum_fall_target'):
+            TaskConfig(command_curriculum_steps=10, command_curriculum_fall_target=bad)
+    with pytest.raises(ValueError, match='needs command_curriculum_steps'):
+        TaskConfig(command_curriculum_fall_target=0.1)

@@ -185,9 +185,30 @@ class TaskConfig:
     """{vx | vy | wz: [lo, hi]} sub-ranges for the focused episodes (m/s, rad/s; each inside
     the robot's range, checked by LocomotionEnv); keys left out use the full range."""
 
+    command_curriculum_steps: int = 0
+    """T, env steps (0 = off, the paper): a command curriculum in training. Each episode's
+    command, drawn as above, is multiplied by a scale c ∈ (0, 1]: the training distribution
+    is U(c·lo, c·hi) per command, c = c₀ + (1 − c₀)·min(1, t/T) at the trainer's env step t
+    (c₀ = `command_curriculum_start`), or the gated schedule below. The command curriculum of
+    legged-robot RL (e.g. Rudin et al. 2022): the fleet first learns to balance and track
+    slow commands, where it rarely falls, and the range widens as it learns. A
+    training-distribution choice only, like the command focus: the evaluation draws from the
+    full ranges; the reward, costs and SDAC are unchanged. Local collector only."""
+
+    command_curriculum_start: float = 0.25
+    """c₀ ∈ (0, 1]: the command scale at the first step (see command_curriculum_steps)."""
+
+    command_curriculum_fall_target: float = 0.0
+    """0 = the linear schedule above. f > 0: gated instead: c starts at c₀, and after each
+    training round the trainer raises it by Δ = (1 − c₀)·(round env steps)/T when at most a
+    share f of the round's episodes fell, and holds it otherwise (kept in the checkpoint). So
+    the range widens at most as fast as the linear schedule, and only while the fleet stays
+    up."""
+
     #: training-distribution choices and training surrogates, with the values that turn
     #: them off: evaluations, videos and run analyses score the task without them
     TRAINING_ONLY = {'command_focus_fraction': 0.0, 'tilt_cost_ramp_deg': 0.0,
+                     'command_curriculum_steps': 0, 'command_curriculum_fall_target': 0.0,
                      'push_interval': 0.0, 'push_velocity': 0.0,
                      'assist_gains': (0.0, 0.0), 'assist_anneal_steps': 0,
                      'assist_fall_target': 0.0, 'assist_deadband_deg': 0.0,
@@ -204,6 +225,23 @@ class TaskConfig:
         if self.assist_anneal_steps <= 0:
             return 1.0
         return max(0.0, 1.0 - steps / self.assist_anneal_steps)
+
+    def command_scale(self, steps: int) -> float:
+        """c of the command curriculum after `steps` env steps under the linear schedule:
+        c₀ + (1 − c₀)·min(1, steps/T), or 1 when off (see command_curriculum_steps)."""
+        if self.command_curriculum_steps <= 0:
+            return 1.0
+        c0 = self.command_curriculum_start
+        return c0 + (1.0 - c0) * min(1.0, steps / self.command_curriculum_steps)
+
+    def next_command_scale(self, scale: float, round_steps: int, fall_share: float) -> float:
+        """c after a training round of `round_steps` env steps in which a share `fall_share`
+        of the episodes fell, under the gated schedule: raised by Δ = (1 − c₀)·round_steps/T
+        when fall_share ≤ command_curriculum_fall_target, else held."""
+        if fall_share > self.command_curriculum_fall_target:
+            return scale
+        delta = (1.0 - self.command_curriculum_start) * round_steps / self.command_curriculum_steps
+        return min(1.0, scale + delta)
 
     def next_assist_scale(self, scale: float, round_steps: int, fall_share: float) -> float:
         """s after a training round of `round_steps` env steps in which a share `fall_share`
@@ -269,6 +307,22 @@ class TaskConfig:
         if self.assist_fall_target > 0.0 and self.assist_anneal_steps <= 0:
             raise ValueError('assist_fall_target > 0 needs assist_anneal_steps > 0 (the '
                              'step of the gated schedule is round steps / assist_anneal_steps)')
+        if (isinstance(self.command_curriculum_steps, bool)
+                or not isinstance(self.command_curriculum_steps, int)
+                or self.command_curriculum_steps < 0):
+            raise ValueError('command_curriculum_steps must be an integer >= 0 (env steps; '
+                             f'0 = off), got {self.command_curriculum_steps!r}')
+        if not (math.isfinite(self.command_curriculum_start)
+                and 0.0 < self.command_curriculum_start <= 1.0):
+            raise ValueError('command_curriculum_start must be a scale in (0, 1], '
+                             f'got {self.command_curriculum_start!r}')
+        if not 0.0 <= self.command_curriculum_fall_target <= 1.0:
+            raise ValueError('command_curriculum_fall_target must be a share in [0, 1] (0 = '
+                             f'the linear schedule), got {self.command_curriculum_fall_target!r}')
+        if self.command_curriculum_fall_target > 0.0 and self.command_curriculum_steps <= 0:
+            raise ValueError('command_curriculum_fall_target > 0 needs '
+                             'command_curriculum_steps > 0 (the gated step is '
+                             '(1 - start) * round steps / command_curriculum_steps)')
         if not 0.0 <= self.command_focus_fraction <= 1.0:
             raise ValueError('command_focus_fraction must be in [0, 1], '
                              f'got {self.command_focus_fraction}')

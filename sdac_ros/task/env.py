@@ -68,6 +68,9 @@ class LocomotionEnv(VecEnv):
                            if self.config.push_interval > 0.0 else 0.0)
         #: training assist scale s in [0, 1] (TaskConfig.assist_gains); the trainer sets it
         self.assist_scale = 1.0
+        #: command curriculum scale c in (0, 1] (TaskConfig.command_curriculum_steps): each
+        #: drawn command is multiplied by it; the trainer sets it, 1 = the full ranges
+        self.command_scale = 1.0
         #: whether this task has a training harness at all (nonzero assist_gains)
         self.assisted = any(g > 0.0 for g in self.config.assist_gains)
         #: sin θ₀ and cos θ₀ of the harness's deadband (TaskConfig.assist_deadband_deg)
@@ -103,13 +106,16 @@ class LocomotionEnv(VecEnv):
     # ------------------------------------------------------------------ commands
     def _sample_commands(self, m: int) -> np.ndarray:
         """(m, 3) commands: uniform in the robot's ranges (a `command_focus_fraction` of them
-        uniform in the focused sub-ranges instead), or the fixed one."""
+        uniform in the focused sub-ranges instead), times the curriculum's `command_scale`;
+        or the fixed one."""
         if self.config.resample_commands:
             cmd = self._rng.uniform(self._cmd_lo, self._cmd_hi, size=(m, 3))
             if self.config.command_focus_fraction > 0.0:   # no extra draws when off
                 focus = self._rng.random(m) < self.config.command_focus_fraction
                 cmd[focus] = self._rng.uniform(self._focus_lo, self._focus_hi,
                                                size=(int(focus.sum()), 3))
+            if self.command_scale != 1.0:      # the command curriculum: U(c·lo, c·hi)
+                cmd *= self.command_scale
             return cmd
         return np.repeat(np.asarray(self.config.fixed_command, dtype=np.float64)[None], m, 0)
 

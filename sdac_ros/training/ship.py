@@ -206,6 +206,13 @@ _TASK_NOTES = {
     'push_interval': 'training pushes: every {push_interval} s on average the base\'s '
                      'horizontal velocity changes by U(-{push_velocity}, {push_velocity}) m/s '
                      'per axis (training distribution only; the evaluation never pushes)',
+    'command_curriculum_steps': 'command curriculum: the training commands scaled from '
+                                '{command_curriculum_start} of the ranges to all of them over '
+                                '{command_curriculum_steps} steps (training distribution only; '
+                                'the evaluation uses the full ranges)',
+    'command_curriculum_fall_target': 'the command curriculum is gated: its scale grows only '
+                                      'after a round in which at most '
+                                      '{command_curriculum_fall_target} of the episodes fell',
     'assist_gains': 'training assist: a harness torque on the base, [k_p, k_d] = '
                     '{assist_gains}, its scale taken from 1 to 0 over {assist_anneal_steps} '
                     'steps (linear unless gated, below; 0: never removed; training only, the '

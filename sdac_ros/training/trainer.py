@@ -175,6 +175,9 @@ class Trainer:
             limits = self.env.cost_limits
             streams = cfg.num_envs
         else:
+            if self.task_cfg.command_curriculum_steps > 0:
+                raise ValueError('task.command_curriculum_steps needs collector: local (in '
+                                 'topic mode the sim bridges draw the commands)')
             obs_dim = observation_dim(self.spec.n_joints, self.spec.n_legs)
             act_dim = self.spec.n_joints
             num_costs, limits = 3, self.task_cfg.cost_limits
@@ -190,6 +193,8 @@ class Trainer:
         self.lineage: list[dict] = []   # warm starts this run descends from (init_from)
         self.start_updates = 0          # the update count this run_dir started at (init_from)
         self.assist_scale = 1.0         # training harness s of the gated schedule (task)
+        # command curriculum c of the gated schedule (task.command_curriculum_fall_target)
+        self.command_scale = self.task_cfg.command_scale(0)
         self._topic_sums = np.zeros(1 + num_costs)   # reward and costs since the last update
         self._topic_count = 0
         self.cost_names = tuple(self.env.cost_names) if self.env is not None else COST_NAMES
@@ -336,6 +341,7 @@ class Trainer:
                            'actor_streams': {str(k): v for k, v in self._actor_streams.items()},
                            'lineage': self.lineage, 'start_updates': self.start_updates,
                            'assist_scale': self.assist_scale,
+                           'command_scale': self.command_scale,
                            'train_config': self.cfg.to_dict()})
 
     def _restore_trainer_state(self, text: str) -> None:
@@ -347,6 +353,7 @@ class Trainer:
         self.lineage = list(s.get('lineage', []))
         self.start_updates = int(s.get('start_updates', 0))
         self.assist_scale = float(s.get('assist_scale', 1.0))
+        self.command_scale = float(s.get('command_scale', self.command_scale))
 
     def _apply_log_std_schedule(self) -> None:
         """The actor's log σ cap for the current step count (TrainConfig.log_std_max_schedule;
@@ -408,6 +415,11 @@ class Trainer:
             gated = self.task_cfg.assist_fall_target > 0.0
             env.assist_scale = (self.assist_scale if gated
                                 else self.task_cfg.assist_scale(self.steps))
+            # command curriculum (TaskConfig.command_curriculum_steps): linear or gated
+            curriculum = self.task_cfg.command_curriculum_steps > 0
+            cmd_gated = self.task_cfg.command_curriculum_fall_target > 0.0
+            env.command_scale = (self.command_scale if cmd_gated
+                                 else self.task_cfg.command_scale(self.steps))
             obs = env.reset(seed=self.round_seed)
             ep_reward = np.zeros(n)
             ep_costs = np.zeros((n, env.num_costs))
@@ -441,6 +453,11 @@ class Trainer:
                 if gated:
                     self.assist_scale = self.task_cfg.next_assist_scale(
                         self.assist_scale, n * ep_len, row['fall_rate'])
+            if curriculum:
+                row['command_scale'] = env.command_scale
+                if cmd_gated:
+                    self.command_scale = self.task_cfg.next_command_scale(
+                        self.command_scale, n * ep_len, row['fall_rate'])
             for name, rate in zip(env.cost_names, ep_costs.mean(axis=0) / ep_len):
                 row[f'cost_{name}'] = float(rate)
             if pending:
