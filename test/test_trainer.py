@@ -30,6 +30,19 @@ def run(trainer):
     return rows
 
 
+def force_falls(monkeypatch, trainer, fallen: bool):
+    """Make every robot of the trainer's fleet count as fallen (or standing) at every step:
+    the fall share that a gated schedule sees, set by the test."""
+    real_step = trainer.env.step
+
+    def step(actions):
+        res = real_step(actions)
+        res.info['fallen'][:] = fallen
+        return res
+    monkeypatch.setattr(trainer.env, 'step', step)
+    return trainer
+
+
 def test_interrupted_and_resumed_run_ends_where_the_uninterrupted_one_does(tmp_path):
     total = 4 * 50 * 4                        # 4 episode rounds of 4 robots × 50 steps
     straight = Trainer(tiny(tmp_path / 'a', total, resume=False))
@@ -615,13 +628,7 @@ def test_gated_assist_goes_down_only_while_the_fleet_stays_up(tmp_path, monkeypa
     resumed = trainer(4 * 200, True)
     assert resumed.assist_scale == 0.25
     # a round where the whole fleet falls raises s again
-    real_step = resumed.env.step
-
-    def falling_step(actions):
-        res = real_step(actions)
-        res.info['fallen'][:] = True
-        return res
-    monkeypatch.setattr(resumed.env, 'step', falling_step)
+    force_falls(monkeypatch, resumed, True)
     assert [r['assist_scale'] for r in run(resumed)] == [0.25]
     assert resumed.assist_scale == 0.5
 
@@ -670,22 +677,11 @@ def test_command_curriculum_widens_the_commands_and_a_resumed_run_follows_it(tmp
     assert cfg.next_command_scale(0.9, 200, 0.1) == 1.0
     gated = {'episode_length': 50, 'command_curriculum_steps': 800,
              'command_curriculum_start': 0.2, 'command_curriculum_fall_target': 0.1}
-
-    def fleet_falls(t, fallen):      # the fall share the gate sees, set by the test
-        real_step = t.env.step
-
-        def step(actions):
-            res = real_step(actions)
-            res.info['fallen'][:] = fallen
-            return res
-        monkeypatch.setattr(t.env, 'step', step)
-        return t
-
-    rows = run(fleet_falls(trainer('g', 2 * round_steps, False, gated), False))
+    rows = run(force_falls(monkeypatch, trainer('g', 2 * round_steps, False, gated), False))
     assert [r['command_scale'] for r in rows] == pytest.approx([0.2, 0.4])
     resumed = trainer('g', 3 * round_steps, True, gated)
     assert resumed.command_scale == pytest.approx(0.6)
-    fleet_falls(resumed, True)
+    force_falls(monkeypatch, resumed, True)
     assert [r['command_scale'] for r in run(resumed)] == pytest.approx([0.6])
     assert resumed.command_scale == pytest.approx(0.6)
     # the evaluation scores the full ranges
