@@ -701,3 +701,65 @@ def test_command_curriculum_bad_settings_raise():
             TaskConfig(command_curriculum_steps=10, command_curriculum_fall_target=bad)
     with pytest.raises(ValueError, match='needs command_curriculum_steps'):
         TaskConfig(command_curriculum_fall_target=0.1)
+
+
+def test_explorers_act_with_a_wider_noise_and_their_falls_are_counted_apart(tmp_path,
+                                                                           monkeypatch):
+    """TrainConfig.explorers k: the fleet's last k robots act with σ_b = σ·e^Δ and store that
+    distribution's log μ(a|s); fall_rate counts the policy's robots, fall_rate/explorers the
+    rest."""
+    from sdac_ros.agent.networks import squashed_log_prob
+    t = Trainer(tiny(tmp_path / 'x', 2 * 4 * 50, resume=False, explorers=2,
+                     explorer_log_std_offset=1.0))
+    # the agent's sampling: per-row spread e^Δ wider, log μ of the wider distribution
+    agent = t.agent
+    agent.total_steps = agent.cfg.random_start_steps          # past the uniform start
+    obs = np.random.default_rng(0).standard_normal((4000, t.env.obs_dim)).astype(np.float32)
+    offset = np.r_[np.zeros(2000), np.ones(2000)]
+    a, logp = agent.act(obs, log_std_offset=offset)
+    with torch.no_grad():
+        mean, log_std = agent.actor.dist_params(agent.normalizer.normalize(torch.as_tensor(obs)))
+        u = torch.atanh(torch.as_tensor(a, dtype=torch.float64).clamp(-0.999999, 0.999999))
+        z = ((u - mean) / torch.exp(log_std)).numpy()
+        expect = squashed_log_prob(u.float(), mean, log_std + torch.as_tensor(
+            offset, dtype=torch.float32)[:, None]).numpy()
+    assert z[:2000].std() == pytest.approx(1.0, rel=0.05)
+    assert z[2000:].std() == pytest.approx(np.e, rel=0.05)
+    np.testing.assert_allclose(logp, expect, rtol=1e-4, atol=1e-3)
+    a0, _ = agent.act(obs[:3], deterministic=True, log_std_offset=np.ones(3))
+    np.testing.assert_array_equal(a0, agent.act(obs[:3], deterministic=True)[0])
+    for bad in (np.ones(2), -np.ones(3), np.array([0.0, np.nan, 1.0])):
+        with pytest.raises(ValueError, match='log_std_offset'):
+            agent.act(obs[:3], log_std_offset=bad)
+    # the trainer passes Δ for its last two robots and logs their falls apart
+    agent.total_steps = 0
+    seen = []
+    real_act = agent.act
+
+    def act(o, deterministic=False, log_std_offset=None):
+        if not deterministic:
+            seen.append(None if log_std_offset is None else np.array(log_std_offset))
+        return real_act(o, deterministic=deterministic, log_std_offset=log_std_offset)
+    monkeypatch.setattr(agent, 'act', act)
+    real_step = t.env.step
+
+    def step(actions):                       # only the explorers fall
+        res = real_step(actions)
+        res.info['fallen'][:] = [False, False, True, True]
+        return res
+    monkeypatch.setattr(t.env, 'step', step)
+    rows = run(t)
+    assert seen and all(s is not None and list(s) == [0, 0, 1, 1] for s in seen)
+    assert [r['fall_rate'] for r in rows] == [0.0, 0.0]
+    assert [r['fall_rate/explorers'] for r in rows] == [1.0, 1.0]
+
+
+def test_explorers_bad_settings_raise(tmp_path):
+    for bad in (-1, 4, 1.5, True):
+        with pytest.raises(ValueError, match='explorers'):
+            tiny(tmp_path, 10, explorers=bad)
+    for bad in (-0.5, float('nan'), float('inf')):
+        with pytest.raises(ValueError, match='explorer_log_std_offset'):
+            tiny(tmp_path, 10, explorers=1, explorer_log_std_offset=bad)
+    with pytest.raises(ValueError, match='collector: local'):
+        tiny(tmp_path, 10, explorers=1, collector='topic')

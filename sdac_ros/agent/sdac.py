@@ -192,17 +192,25 @@ class SDAC:
         return out
 
     # --- acting -------------------------------------------------------------------------------
-    def act(self, obs: Any, deterministic: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    def act(self, obs: Any, deterministic: bool = False,
+            log_std_offset: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Actions for a batch of observations (N, obs_dim) → a (N, A) float32, log μ(a|s) (N,).
 
         Before `random_start_steps` (and unless deterministic) actions are uniform on
-        [−1, 1]^A with log μ = −A·log 2.
+        [−1, 1]^A with log μ = −A·log 2. log_std_offset: None, or (N,) values Δ_i ≥ 0 added
+        to row i's log σ for a wider behaviour noise (TrainConfig.explorers); log μ is then
+        that wider distribution's. Deterministic actions ignore it.
         """
         arr = np.asarray(obs)
         if arr.ndim != 2:
             raise ValueError(f'obs: expected shape (N, {self.obs_dim}), got {arr.shape}')
         arr = self._array('obs', arr, (arr.shape[0], self.obs_dim))
         n = arr.shape[0]
+        offset = None
+        if log_std_offset is not None:
+            offset = self._array('log_std_offset', log_std_offset, (n,))
+            if (offset < 0).any():
+                raise ValueError('log_std_offset must be >= 0 (a wider behaviour noise)')
         if not deterministic and self.total_steps < self.cfg.random_start_steps:
             a = torch.rand(n, self.act_dim, generator=self._gen) * 2.0 - 1.0
             logp = torch.full((n,), -self.act_dim * math.log(2.0))
@@ -211,6 +219,9 @@ class SDAC:
             obs_n = self.normalizer.normalize(torch.as_tensor(arr, dtype=torch.float32,
                                                               device=self.device))
             mean, log_std = self.actor.dist_params(obs_n)
+            if offset is not None and not deterministic:   # σ_b = σ·e^Δ per row
+                log_std = log_std + torch.as_tensor(offset, dtype=mean.dtype,
+                                                    device=self.device)[:, None]
             if deterministic:
                 u = mean
             else:

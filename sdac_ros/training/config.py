@@ -97,6 +97,18 @@ class TrainConfig:
     step count, so a resumed run follows it too. Why: a policy that learned to walk under
     exploration noise σ can be toppled by that same noise once it walks faster, and then
     every update is a recovery step (Laikago recipe; session 14). {}: the cap stays fixed."""
+    explorers: int = 0
+    """How many robots of the local fleet (the last ones) act with a wider behaviour noise,
+    σ_b = σ·e^Δ (Δ = explorer_log_std_offset), while the others act with the policy's σ.
+    Data collection only: their transitions go to the same replay with their own behaviour
+    log-probability log μ(a|s), so the critics' TD(λ) targets (truncated ratios π/μ) stay
+    targets for the policy, and the critics see actions ±e^Δ·σ away from the mean, where
+    the policy's own noise alone says little about ∂Q/∂a. Why: Cassie's gait falls under
+    the noise a useful ∂Q/∂a needs (session 37). The logged fall_rate then counts the
+    policy's robots only (fall_rate/explorers the others), and so do the assist and
+    command-curriculum gates. 0: off (every robot acts with the policy, the paper)."""
+    explorer_log_std_offset: float = 1.0
+    """Δ ≥ 0 of `explorers`: their log σ is the policy's plus Δ (1.0: σ × 2.7)."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False
@@ -129,6 +141,18 @@ class TrainConfig:
         self.confirm_seeds = [int(s) for s in seeds]
         self.log_std_max_schedule = _step_schedule(self.log_std_max_schedule,
                                                    'log_std_max_schedule')
+        if isinstance(self.explorers, bool) or not isinstance(self.explorers, int) \
+                or not 0 <= self.explorers < self.num_envs:
+            raise ValueError(f'explorers must be an integer in [0, num_envs) = [0, '
+                             f'{self.num_envs}) (at least one robot acts with the policy), '
+                             f'got {self.explorers!r}')
+        if not (math.isfinite(float(self.explorer_log_std_offset))
+                and self.explorer_log_std_offset >= 0.0):
+            raise ValueError(f'explorer_log_std_offset must be finite and >= 0, got '
+                             f'{self.explorer_log_std_offset!r}')
+        if self.explorers and self.collector != 'local':
+            raise ValueError('explorers needs collector: local (the ROS actors act with the '
+                             'policy)')
         if self.collector not in ('local', 'topic'):
             raise ValueError(f"collector must be 'local' or 'topic', got {self.collector!r}")
         if self.device not in ('auto', 'cpu', 'cuda') and not self.device.startswith('cuda:'):

@@ -61,6 +61,16 @@ def _schedule_lines(schedule: dict) -> list[str]:
     return [f'- exploration noise annealed (`log_std_max_schedule`): {steps}']
 
 
+def _explorer_lines(train_cfg: dict) -> list[str]:
+    """Card line for a run whose fleet had wider-noise explorers (TrainConfig.explorers)."""
+    k = int(train_cfg.get('explorers') or 0)
+    if not k:
+        return []
+    delta = float(train_cfg.get('explorer_log_std_offset', 1.0))
+    return [f'- explorers: {k} of {train_cfg.get("num_envs")} training robots acted with '
+            f'σ·e^{delta:g} (data collection only; the policy acts with its own σ)']
+
+
 HELDOUT_SEEDS = (1, 2, 3)
 
 
@@ -157,6 +167,7 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
             _robot_line(name),
             f'- preset: `{info["preset"]}`, overrides: `{json.dumps(info["sdac_overrides"])}`',
             *_schedule_lines(train_cfg.get('log_std_max_schedule') or {}),
+            *_explorer_lines(train_cfg),
             f'- task settings: `{json.dumps(info["task"])}`',
             *_task_lines(info['task']),
             f'- training: {info["steps"]:,d} env steps, '

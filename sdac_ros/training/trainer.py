@@ -399,6 +399,10 @@ class Trainer:
             rng = np.random.default_rng([self.cfg.seed, self.steps])
             a = rng.uniform(-1.0, 1.0, size=(obs.shape[0], self.env.act_dim))
             return a, np.full(obs.shape[0], -self.env.act_dim * math.log(2.0))
+        if self.cfg.explorers:   # the fleet's last robots: log σ_b = log σ + Δ
+            offset = np.zeros(obs.shape[0])
+            offset[-self.cfg.explorers:] = self.cfg.explorer_log_std_offset
+            return self.agent.act(obs, log_std_offset=offset)
         return self.agent.act(obs)
 
     def iterate(self) -> Iterator[dict[str, Any]]:
@@ -447,7 +451,9 @@ class Trainer:
             row = {'steps': self.steps, 'updates': self.updates, 'rounds': self.rounds,
                    'time': round(self.elapsed, 1),
                    'reward_per_step': float(ep_reward.mean() / ep_len),
-                   'fall_rate': float(ep_fallen.mean())}
+                   'fall_rate': float(ep_fallen[:n - self.cfg.explorers].mean())}
+            if self.cfg.explorers:   # fall_rate: the policy's robots; here the explorers'
+                row['fall_rate/explorers'] = float(ep_fallen[n - self.cfg.explorers:].mean())
             if env.assisted:
                 row['assist_scale'] = env.assist_scale
                 if gated:
