@@ -758,7 +758,7 @@ def test_explorers_bad_settings_raise(tmp_path):
     for bad in (-1, 4, 1.5, True):
         with pytest.raises(ValueError, match='explorers'):
             tiny(tmp_path, 10, explorers=bad)
-    for bad in (-0.5, float('nan'), float('inf')):
+    for bad in (-0.5, float('nan'), float('inf'), 'wide', True):
         with pytest.raises(ValueError, match='explorer_log_std_offset'):
             tiny(tmp_path, 10, explorers=1, explorer_log_std_offset=bad)
     with pytest.raises(ValueError, match='collector: local'):

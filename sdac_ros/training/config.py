@@ -146,8 +146,9 @@ class TrainConfig:
             raise ValueError(f'explorers must be an integer in [0, num_envs) = [0, '
                              f'{self.num_envs}) (at least one robot acts with the policy), '
                              f'got {self.explorers!r}')
-        if not (math.isfinite(float(self.explorer_log_std_offset))
-                and self.explorer_log_std_offset >= 0.0):
+        delta = self.explorer_log_std_offset
+        if isinstance(delta, bool) or not isinstance(delta, (int, float)) \
+                or not (math.isfinite(delta) and delta >= 0.0):
             raise ValueError(f'explorer_log_std_offset must be finite and >= 0, got '
                              f'{self.explorer_log_std_offset!r}')
         if self.explorers and self.collector != 'local':

@@ -183,6 +183,12 @@ class Trainer:
             num_costs, limits = 3, self.task_cfg.cost_limits
             streams = num_streams or 16
         self.sdac_cfg = build_sdac_config(cfg, limits)
+        #: per-robot Δ added to log σ when acting (TrainConfig.explorers): 0 for the
+        #: policy's robots, explorer_log_std_offset for the fleet's last `explorers`
+        self._explorer_offset = None
+        if cfg.explorers:
+            self._explorer_offset = np.zeros(cfg.num_envs)
+            self._explorer_offset[-cfg.explorers:] = cfg.explorer_log_std_offset
         self.steps = 0              # environment steps collected (all envs / actors)
         self.updates = 0
         self.rounds = 0             # episode rounds completed (local collector)
@@ -399,10 +405,8 @@ class Trainer:
             rng = np.random.default_rng([self.cfg.seed, self.steps])
             a = rng.uniform(-1.0, 1.0, size=(obs.shape[0], self.env.act_dim))
             return a, np.full(obs.shape[0], -self.env.act_dim * math.log(2.0))
-        if self.cfg.explorers:   # the fleet's last robots: log σ_b = log σ + Δ
-            offset = np.zeros(obs.shape[0])
-            offset[-self.cfg.explorers:] = self.cfg.explorer_log_std_offset
-            return self.agent.act(obs, log_std_offset=offset)
+        if self._explorer_offset is not None:   # the fleet's last robots: log σ + Δ
+            return self.agent.act(obs, log_std_offset=self._explorer_offset)
         return self.agent.act(obs)
 
     def iterate(self) -> Iterator[dict[str, Any]]:
