@@ -74,6 +74,10 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
     'log_std_max_schedule': ("the actor's log-std cap from an env step on, a YAML/JSON mapping "
                              '"{400000: -4.0, 480000: -4.5}" (\'{}\' = the cap stays sdac\'s '
                              'log_std_max)', None),
+    'explorers': ('local: the fleet\'s last this many robots act with a wider noise '
+                  'σ·e^explorer_log_std_offset (data collection only; 0 = off)',
+                  (0, 4096)),
+    'explorer_log_std_offset': ('local: Δ ≥ 0 added to the explorers\' log σ', (0.0, 10.0)),
     'collector': ('local: in-process fleet; topic: transitions from /sdac/transitions',
                   ('local', 'topic')),
     'tensorboard': ('also write TensorBoard scalars to run_dir/tb (if torch.utils.tensorboard '
