@@ -30,9 +30,10 @@ def run(trainer):
     return rows
 
 
-def force_falls(monkeypatch, trainer, fallen: bool):
-    """Make every robot of the trainer's fleet count as fallen (or standing) at every step:
-    the fall share that a gated schedule sees, set by the test."""
+def force_falls(monkeypatch, trainer, fallen):
+    """Make the trainer's robots count as fallen (or standing) at every step: `fallen` a bool
+    for the whole fleet or one per robot; the fall share that a gated schedule (or the
+    explorers' fall rate) sees, set by the test."""
     real_step = trainer.env.step
 
     def step(actions):
@@ -741,14 +742,7 @@ def test_explorers_act_with_a_wider_noise_and_their_falls_are_counted_apart(tmp_
             seen.append(None if log_std_offset is None else np.array(log_std_offset))
         return real_act(o, deterministic=deterministic, log_std_offset=log_std_offset)
     monkeypatch.setattr(agent, 'act', act)
-    real_step = t.env.step
-
-    def step(actions):                       # only the explorers fall
-        res = real_step(actions)
-        res.info['fallen'][:] = [False, False, True, True]
-        return res
-    monkeypatch.setattr(t.env, 'step', step)
-    rows = run(t)
+    rows = run(force_falls(monkeypatch, t, [False, False, True, True]))   # only the explorers fall
     assert seen and all(s is not None and list(s) == [0, 0, 1, 1] for s in seen)
     assert [r['fall_rate'] for r in rows] == [0.0, 0.0]
     assert [r['fall_rate/explorers'] for r in rows] == [1.0, 1.0]
