@@ -742,7 +742,8 @@ def test_explorers_act_with_a_wider_noise_and_their_falls_are_counted_apart(tmp_
             seen.append(None if log_std_offset is None else np.array(log_std_offset))
         return real_act(o, deterministic=deterministic, log_std_offset=log_std_offset)
     monkeypatch.setattr(agent, 'act', act)
-    rows = run(force_falls(monkeypatch, t, [False, False, True, True]))   # only the explorers fall
+    # only the explorers fall
+    rows = run(force_falls(monkeypatch, t, [False, False, True, True]))
     assert seen and all(s is not None and list(s) == [0, 0, 1, 1] for s in seen)
     assert [r['fall_rate'] for r in rows] == [0.0, 0.0]
     assert [r['fall_rate/explorers'] for r in rows] == [1.0, 1.0]
