@@ -18,11 +18,12 @@ training ranges:
    informative, `descent` has a lower cost k than `none`, `random` and `ascent`.
 2. **The policy step**: one `SDAC.update` from the checkpoint (its replay, its settings, with
    `--policy-states/--policy-window/--cg-iters/--fisher-subsample/--reach-fraction/
-   --policy-frozen` overrides), then on on-policy states the action change Δa(s) = tanh μ'(s) − tanh μ(s)
-   against the per-state descent direction −∇_a F_k: mean and median cosine and the share of
-   states where it is positive, and ‖Δa‖; and against the reward critics' ascent ∇_a Q_R;
-   also the cosines with every state's vectors stacked (a state counts by the size of its
-   gradient) and the first-order change of the per-state risk and reward that Δa makes.
+   --policy-frozen/--policy-streams` overrides), then on on-policy states the action change
+   Δa(s) = tanh μ'(s) − tanh μ(s) against the per-state descent direction −∇_a F_k: mean
+   and median cosine and the share of states where it is positive, and ‖Δa‖; and against
+   the reward critics' ascent ∇_a Q_R; also the cosines with every state's vectors stacked
+   (a state counts by the size of its gradient) and the first-order change of the per-state
+   risk and reward that Δa makes.
    The step is the natural-gradient realisation of the critics' gradients in the actor's
    parameters; a cosine near 0 means it does not move the actions the way the critics ask.
 
@@ -35,6 +36,7 @@ Usage: python bench/probe_action_gradients.py CHECKPOINT RUN_CONFIG [--signal 1]
        [--robots 32] [--steps 300] [--seed 5] [--modes none,descent,ascent,random,reward]
        [--no-step] [--policy-states N] [--policy-window N] [--cg-iters N]
        [--fisher-subsample F] [--reach-fraction R] [--policy-frozen act|drop|fixed]
+       [--policy-streams N]
 """
 from __future__ import annotations
 
@@ -183,6 +185,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--fisher-subsample', type=float, default=None)
     p.add_argument('--reach-fraction', type=float, default=None)
     p.add_argument('--policy-frozen', choices=('act', 'drop', 'fixed'), default=None)
+    p.add_argument('--policy-streams', type=int, default=None,
+                   help="the policy step on the replay's first N streams only (a run with "
+                        "explorers: num_envs - explorers; TrainConfig.explorer_states drop)")
     args = p.parse_args(argv)
     from sdac_ros.training import TrainConfig
     run = TrainConfig.from_yaml(args.config)
@@ -206,6 +211,9 @@ def main(argv: list[str] | None = None) -> int:
                                   ('policy_frozen', args.policy_frozen)) if v is not None}
         if over:
             agent.cfg = dataclasses.replace(agent.cfg, **over)
+        if args.policy_streams is not None:
+            agent.set_policy_streams(range(args.policy_streams))
+            over['policy_streams'] = args.policy_streams
         s = step_alignment(agent, task, run.robot, args.signal, args.robots, args.seed)
         print(f"  policy step ({s['kind']}, KL {s['kl']:.4f}, F {s['F']:.3g} / d {s['d']:.3g}"
               f"{', ' + str(over) if over else ''}): |Δa| {s['delta_norm']:.2e}, "

@@ -29,6 +29,7 @@
     log_std_max_schedule: '{}'   # actor log-std cap from an env step on, '{400000: -4.0}'
     explorers: 0                 # local: the fleet's last N robots act with σ·e^Δ (0 = off)
     explorer_log_std_offset: 1.0 # local: Δ of the explorers' log σ
+    explorer_states: keep        # local: keep | drop the explorers' states in the policy step
     collector: local             # local (in-process fleet) | topic (/sdac/transitions)
     tensorboard: false           # also TensorBoard scalars in run_dir/tb
     # --- the node ---

@@ -100,6 +100,38 @@ def test_batched_critics_equal_separate_mlps():
         torch.testing.assert_close(out_s[k], crit(obs, act_s[k])[k])
 
 
+def test_critic_layer_norm_normalises_every_hidden_layer_before_its_relu():
+    """SDACConfig.critic_layer_norm: h = ReLU((x − mean x)/std x) over each layer's units."""
+    torch.manual_seed(2)
+    s, c, m, obs_dim, act_dim, h = 2, 2, 5, 6, 2, (32, 32)
+    crit = QuantileCritics(obs_dim, act_dim, s, c, m, h, layer_norm=True)
+    plain = QuantileCritics(obs_dim, act_dim, s, c, m, h)
+    plain.load_state_dict(crit.state_dict())           # the same weights, no extra parameters
+    obs, act = torch.randn(10, obs_dim), torch.randn(10, act_dim)
+    out = crit(obs, act)
+
+    def norm(x):
+        return (x - x.mean(-1, keepdim=True)) / torch.sqrt(x.var(-1, unbiased=False,
+                                                                 keepdim=True) + 1e-5)
+    w_in = torch.cat([crit.w_obs, crit.w_act]).view(obs_dim + act_dim, s * c, h[0])
+    for e in range(s * c):
+        x = torch.relu(norm(torch.cat([obs, act], 1) @ w_in[:, e] + crit.b_in[e]))
+        x = torch.relu(norm(x @ crit.weights[0][e] + crit.biases[0][e]))
+        y = x @ crit.weights[1][e] + crit.biases[1][e]
+        torch.testing.assert_close(out[e // c, e % c], y)
+    assert not torch.allclose(out, plain(obs, act))
+    # a second layer driven dead by its biases stays about half live with the norm
+    with torch.no_grad():
+        for net in (crit, plain):
+            net.biases[0].sub_(50.0)
+    obs = torch.randn(200, obs_dim)
+    act = torch.randn(200, act_dim, requires_grad=True)
+    (g_plain,) = torch.autograd.grad(plain(obs, act)[1].sum(), act)
+    (g_norm,) = torch.autograd.grad(crit(obs, act)[1].sum(), act)
+    assert float(g_plain.abs().max()) == 0.0              # constant in a: no action gradient
+    assert bool((g_norm.norm(dim=1) > 0).all())
+
+
 def test_quantile_loss_matches_brute_force_pinball():
     torch.manual_seed(2)
     s, c, n, m, m2 = 2, 2, 9, 5, 7

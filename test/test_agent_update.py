@@ -311,6 +311,81 @@ def test_policy_frozen_drop_keeps_fallen_states_out_of_the_policy_step(policy_st
         assert math.isfinite(stats['F/0'])
 
 
+def stream_marked_agent(**over):
+    """Every observation's first entry is its stream id × 100 (so the policy step's states
+    name their stream after normalisation: sorted by that entry, streams stay apart)."""
+    over.setdefault('batch_size', 1200)     # 30 segments: every stream's among them
+    agent = SDAC(OBS, ACT, K, small_config(random_start_steps=0, **over), num_streams=STREAMS)
+    rng = np.random.default_rng(4)
+    for _ in range(150):
+        tr = transitions(rng)
+        tr['obs'][:, 0] = tr['next_obs'][:, 0] = 100.0 * np.arange(STREAMS)
+        a, logp = agent.act(tr['obs'])
+        agent.observe(np.arange(STREAMS), tr['obs'], a, logp, tr['reward'], tr['costs'],
+                      tr['terminated'], tr['truncated'], tr['next_obs'])
+    return agent
+
+
+def used_streams(agent, used):
+    """The stream of each policy-step state of a stream_marked_agent."""
+    raw = used[:, 0] * agent.normalizer.std[0] + agent.normalizer.mean[0]
+    return torch.round(raw / 100.0).long()
+
+
+@pytest.mark.parametrize('policy_states', [0, 300])
+def test_policy_streams_keep_the_other_streams_out_of_the_policy_step(policy_states):
+    """SDAC.set_policy_streams (TrainConfig.explorer_states 'drop'): J, F_k and the step use
+    the marked streams' states only; the critics still learn on every stream."""
+    agent = stream_marked_agent(policy_states=policy_states)
+    used, stats = captured_policy_states(agent)
+    assert set(used_streams(agent, used).tolist()) == set(range(STREAMS))
+    assert 'policy_states/other_streams' not in stats
+    agent = stream_marked_agent(policy_states=policy_states)
+    agent.set_policy_streams([0, 2])
+    seen_by_critics = []
+    inner = agent._critic_epochs
+
+    def spy(obs_n, action, targets):
+        seen_by_critics.append(obs_n.clone())
+        return inner(obs_n, action, targets)
+    agent._critic_epochs = spy
+    used, stats = captured_policy_states(agent)
+    assert set(used_streams(agent, used).tolist()) == {0, 2}
+    assert set(used_streams(agent, seen_by_critics[0]).tolist()) == set(range(STREAMS))
+    if policy_states:
+        assert used.shape[0] == policy_states
+    else:   # the batch's segments of streams 1 and 3 are left out, and counted
+        share = stats['policy_states/other_streams']
+        assert 0.0 < share < 1.0 and used.shape[0] == round((1 - share) * 1200)
+    assert math.isfinite(stats['F/0']) and math.isfinite(stats['kl'])
+    agent.set_policy_streams(None)
+    assert agent.policy_streams is None
+
+
+def test_policy_streams_take_no_step_when_the_batch_holds_none_of_them(monkeypatch):
+    agent = stream_marked_agent()
+    agent.set_policy_streams([3])
+    real = agent.replay.sample_segments
+
+    def without_stream_3(*args, **kwargs):      # a batch drawn from streams 0-2 only
+        batch = real(*args, **kwargs)
+        batch.stream = torch.where(batch.stream == 3, torch.zeros_like(batch.stream),
+                                   batch.stream)
+        return batch
+    monkeypatch.setattr(agent.replay, 'sample_segments', without_stream_3)
+    before = parameters_to_vector(agent.actor.parameters()).clone()
+    stats = agent.update()
+    assert stats['step/none'] == 1.0 and stats['policy_states/other_streams'] == 1.0
+    assert torch.equal(parameters_to_vector(agent.actor.parameters()), before)
+
+
+def test_policy_streams_bad_ids_raise():
+    agent = filled_agent(steps=5)
+    for bad in ([], [4], [-1], [0, 0]):
+        with pytest.raises(ValueError, match='policy streams'):
+            agent.set_policy_streams(bad)
+
+
 @pytest.mark.parametrize('mode', ['drop', 'fixed'])
 def test_policy_frozen_takes_no_step_when_every_state_is_frozen(mode):
     agent, _ = frozen_tail_agent(0, policy_frozen=mode)

@@ -101,6 +101,23 @@ def test_damaged_files_are_rejected(tmp_path):
         SDAC.load(tmp_path / 'policy.st')
 
 
+def test_a_checkpoint_older_than_an_architecture_field_restores_with_its_default(tmp_path):
+    """critic_layer_norm came later: a checkpoint whose config lacks it is a plain-ReLU one."""
+    from sdac_ros.agent import checkpoint as ckpt
+    agent = SDAC(OBS, ACT, K, config(), num_streams=STREAMS)
+    tensors, meta = agent.state(True)
+    del meta['config']['critic_layer_norm']
+    ckpt.save_file(tmp_path / 'old.st', tensors, meta)
+    loaded = SDAC.load(tmp_path / 'old.st')
+    assert loaded.cfg.critic_layer_norm is False and not loaded.critics.layer_norm
+    same = SDAC(OBS, ACT, K, config(seed=5), num_streams=STREAMS)
+    same.restore(tmp_path / 'old.st')
+    assert torch.equal(flat(same), flat(agent))
+    normed = SDAC(OBS, ACT, K, config(critic_layer_norm=True), num_streams=STREAMS)
+    with pytest.raises(ValueError, match='critic_layer_norm'):
+        normed.restore(tmp_path / 'old.st')
+
+
 def test_restore_into_mismatched_agent(tmp_path):
     agent = SDAC(OBS, ACT, K, config(), num_streams=STREAMS)
     agent.save(tmp_path / 'a.st')
@@ -109,6 +126,9 @@ def test_restore_into_mismatched_agent(tmp_path):
         other.restore(tmp_path / 'a.st')
     other = SDAC(OBS + 1, ACT, K, config(), num_streams=STREAMS)
     with pytest.raises(ValueError, match='obs_dim'):
+        other.restore(tmp_path / 'a.st')
+    other = SDAC(OBS, ACT, K, config(critic_layer_norm=True), num_streams=STREAMS)
+    with pytest.raises(ValueError, match='critic_layer_norm'):
         other.restore(tmp_path / 'a.st')
     same = SDAC(OBS, ACT, K, config(seed=5), num_streams=STREAMS)
     same.restore(tmp_path / 'a.st')

@@ -104,6 +104,32 @@ def test_independent_transitions_cover_every_stored_step_uniformly():
         ReplayBuffer(2, 1, 1, capacity=10).sample_transitions(5)
 
 
+def test_segments_name_their_stream_and_transitions_keep_to_the_marked_streams():
+    buf = ReplayBuffer(2, 1, 1, capacity=60, num_streams=3)    # 20 steps per stream
+    for t in range(15):
+        buf.add(np.arange(3), **step_arrays(3, t, np.arange(3)))
+    batch = buf.sample_segments(30, 5, 6, generator=torch.Generator().manual_seed(6))
+    assert batch.stream.shape == (30,) and batch.stream.dtype == torch.int64
+    assert set(batch.stream.tolist()) == {0, 1, 2}
+    np.testing.assert_array_equal(np.floor(batch.reward.numpy() / 1000),
+                                  batch.stream.numpy()[:, None].repeat(5, 1))
+    mask = torch.tensor([True, False, True])
+    r = buf.sample_transitions(3_000, ('reward',), torch.Generator().manual_seed(7),
+                               streams=mask)['reward'].numpy()
+    counts = np.bincount(np.floor(r / 1000).astype(int), minlength=3)
+    assert counts[1] == 0 and 1300 < counts[0] < 1700          # the two marked, evenly
+    r = buf.sample_transitions(500, ('reward',), torch.Generator().manual_seed(8), newest=3,
+                               streams=torch.tensor([False, True, False]))['reward'].numpy()
+    assert set(np.unique(r)) == {1012.0, 1013.0, 1014.0}
+    for bad in (torch.tensor([True, False]), torch.tensor([1, 0, 1])):
+        with pytest.raises(ValueError, match='bool mask of shape'):
+            buf.sample_transitions(5, streams=bad)
+    empty = ReplayBuffer(2, 1, 1, capacity=20, num_streams=2)
+    empty.add([0], **step_arrays(1, 0, [0]))
+    with pytest.raises(ValueError, match='empty in the selected streams'):
+        empty.sample_transitions(5, streams=torch.tensor([False, True]))
+
+
 def test_bad_input():
     buf = ReplayBuffer(2, 1, 1, capacity=10, num_streams=2)
     arrays = step_arrays(2, 0, [0, 1])

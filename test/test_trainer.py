@@ -758,3 +758,24 @@ def test_explorers_bad_settings_raise(tmp_path):
             tiny(tmp_path, 10, explorers=1, explorer_log_std_offset=bad)
     with pytest.raises(ValueError, match='collector: local'):
         tiny(tmp_path, 10, explorers=1, collector='topic')
+    for bad in ('skip', None, True):
+        with pytest.raises(ValueError, match='explorer_states'):
+            tiny(tmp_path, 10, explorers=1, explorer_states=bad)
+
+
+def test_explorer_states_drop_takes_the_policy_step_on_the_policy_robots(tmp_path):
+    """explorer_states 'drop': the agent's policy step uses the first num_envs − k streams
+    (one stream per robot), also after a resume; 'keep' and no explorers use every stream."""
+    t = Trainer(tiny(tmp_path / 'd', 4 * 50, resume=False, explorers=1,
+                     explorer_states='drop'))
+    assert t.agent.policy_streams.tolist() == [True, True, True, False]
+    run(t)
+    t = Trainer(tiny(tmp_path / 'd', 2 * 4 * 50, resume=True, explorers=1,
+                     explorer_states='drop'))
+    assert t.steps > 0 and t.agent.policy_streams.tolist() == [True, True, True, False]
+    t.close()
+    for over in (dict(explorers=1), dict(explorer_states='drop')):
+        t = Trainer(tiny(tmp_path / str(len(over)) / next(iter(over)), 10, resume=False,
+                         **over))
+        assert t.agent.policy_streams is None
+        t.close()

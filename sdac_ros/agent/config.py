@@ -21,7 +21,7 @@ __all__ = ['SDACConfig', 'PRESETS', 'ARCHITECTURE_FIELDS']
 #: (the number of cost signals is checked with the dims; the limits' values are a setting a
 #: warm start may change, e.g. a tighter training limit than the task's)
 ARCHITECTURE_FIELDS = ('actor_hidden', 'critic_hidden', 'n_critics', 'n_atoms', 'distributional',
-                       'replay_size')
+                       'replay_size', 'critic_layer_norm')
 
 
 @dataclass
@@ -48,6 +48,15 @@ class SDACConfig:
     """Critics per signal (ensemble; their atoms are pooled in the targets)."""
     critic_hidden: tuple[int, ...] = (512, 512)
     """Hidden layer widths of every critic MLP (ReLU)."""
+    critic_layer_norm: bool = False
+    """Normalise every critic hidden layer's pre-activations over its units (layer norm
+    without gain or bias, per member and state: h = ReLU((x − mean x)/std x)) before the
+    ReLU. False = the paper's plain ReLU MLP. Why (session 38): the cost critics' targets
+    are ≈ 0 on most of a walking policy's states, and their second ReLU layer dies there: on
+    a Cassie checkpoint the tilt and CoM critics had a median 0-2 % of their 512 second-layer
+    units live on the policy's own states, and on 35-57 % of those states none at all, so
+    Z(s, a) is a constant of a and ∂F_k/∂a = 0. With the norm about half of a layer's units
+    are live at every state."""
     critic_lr: float = 3e-4
     """Adam learning rate of the critics."""
     critic_epochs: int = 20

@@ -128,8 +128,10 @@ class QuantileCritics(nn.Module):
     """
 
     def __init__(self, obs_dim: int, act_dim: int, n_signals: int, n_critics: int,
-                 n_out: int, hidden: tuple[int, ...] = (512, 512)) -> None:
+                 n_out: int, hidden: tuple[int, ...] = (512, 512),
+                 layer_norm: bool = False) -> None:
         super().__init__()
+        self.layer_norm = bool(layer_norm)
         self.obs_dim, self.act_dim = int(obs_dim), int(act_dim)
         self.n_signals, self.n_critics, self.n_out = int(n_signals), int(n_critics), int(n_out)
         self.hidden = tuple(int(h) for h in hidden)
@@ -177,13 +179,20 @@ class QuantileCritics(nn.Module):
             # one action set per signal: bmm over signals           (S, N, C·h₁) → (N, E·h₁)
             w = self.w_act.view(self.act_dim, s, -1).transpose(0, 1)        # (S, A, C·h₁)
             pre = obs_feat + torch.bmm(act, w).transpose(0, 1).reshape(n, -1)
-        x = torch.relu(pre).view(n, e, -1).transpose(0, 1)                  # (E, N, h₁)
+        x = self._activate(pre.view(n, e, -1)).transpose(0, 1)             # (E, N, h₁)
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases)):
             x = torch.baddbmm(b, x, w)                                       # x W + b
             if i < last:
-                x = torch.relu(x)
+                x = self._activate(x)
         return x.view(s, c, n, self.n_out)
+
+    def _activate(self, x: torch.Tensor) -> torch.Tensor:
+        """ReLU of a hidden layer's pre-activations (…, h), layer-normalised over the h units
+        first when `layer_norm` (SDACConfig.critic_layer_norm)."""
+        if self.layer_norm:
+            x = torch.nn.functional.layer_norm(x, x.shape[-1:])
+        return torch.relu(x)
 
 
 def quantile_regression_loss(pred: torch.Tensor, target: torch.Tensor,

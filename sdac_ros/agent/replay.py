@@ -30,6 +30,7 @@ class SegmentBatch:
     terminated: torch.Tensor   # (B, L) bool, true failure at t
     truncated: torch.Tensor    # (B, L) bool, time-limit cut at t
     next_obs: torch.Tensor     # (B, L, obs_dim) s_{t+1} (final obs of the episode on a cut)
+    stream: torch.Tensor       # (B,) int64, the stream each segment was read from
 
     @property
     def done(self) -> torch.Tensor:
@@ -181,14 +182,16 @@ class ReplayBuffer:
         base = (self.ptr[s_t] - self.size[s_t] + o_t) % self.stream_capacity
         t_idx = (base[:, None] + torch.arange(length)[None, :]) % self.stream_capacity
         s_idx2 = s_t[:, None].expand_as(t_idx)
-        return SegmentBatch(**{k: self.data[k][s_idx2, t_idx] for k in FIELDS})
+        return SegmentBatch(**{k: self.data[k][s_idx2, t_idx] for k in FIELDS}, stream=s_t)
 
     def sample_transitions(self, n: int, keys: tuple[str, ...] = ('obs', 'action', 'mu_logp'),
                            generator: torch.Generator | None = None,
-                           newest: int | None = None) -> dict[str, torch.Tensor]:
+                           newest: int | None = None,
+                           streams: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
         """n transitions drawn independently and uniformly (with replacement) over the stored
-        steps of every stream — all of them, or only each stream's `newest` steps; returns
-        CPU tensors {key: (n, ...)}."""
+        steps of every stream — all of them, or only each stream's `newest` steps — or, with
+        `streams` (bool (num_streams,)), of the marked streams only; returns CPU tensors
+        {key: (n, ...)}."""
         n = int(n)
         if n < 1:
             raise ValueError(f'sample_transitions: n must be >= 1, got {n}')
@@ -198,10 +201,18 @@ class ReplayBuffer:
         if unknown:
             raise ValueError(f'sample_transitions: unknown keys {unknown}; expected {list(FIELDS)}')
         used = self.size if newest is None else torch.clamp(self.size, max=int(newest))
+        if streams is not None:
+            streams = torch.as_tensor(streams)
+            if streams.dtype != torch.bool or streams.shape != (self.num_streams,):
+                raise ValueError(f'sample_transitions: streams must be a bool mask of shape '
+                                 f'({self.num_streams},), got {streams.dtype} '
+                                 f'{tuple(streams.shape)}')
+            used = torch.where(streams, used, torch.zeros_like(used))
         cum = torch.cumsum(used, 0)
         total = int(cum[-1])
         if total == 0:
-            raise ValueError('sample_transitions: the replay is empty')
+            raise ValueError('sample_transitions: the replay is empty'
+                             + (' in the selected streams' if streams is not None else ''))
         draw = torch.randint(total, (n,), generator=generator)
         s_idx = torch.searchsorted(cum, draw, right=True)
         # cum − draw ∈ [1, used]: steps back from the stream's newest; offset from its oldest

@@ -2,7 +2,8 @@
 
 One update (every `update_every` environment steps):
 1. sample a batch: the latest steps + random contiguous replay segments, (B, L, ...);
-   (the policy step may instead use `policy_states` independent replay states);
+   (the policy step may instead use `policy_states` independent replay states, and may
+   leave out streams that are not the policy's own: set_policy_streams);
 2. TD(λ) target distributions (Algorithm 1) for all K + 1 signals, with target atoms
    Z(s_{t+1}, a' ~ π) from the current critics (both critics pooled) and ρ_t = π/μ;
 3. critic epochs: quantile regression (pinball) of the M atoms against the M' target atoms
@@ -118,7 +119,7 @@ class SDAC:
                                cfg.log_std_max, cfg.init_log_std, cfg.actor_head_gain)
             n_out = cfg.n_atoms if cfg.distributional else 1
             self.critics = QuantileCritics(obs_dim, act_dim, self.num_signals, cfg.n_critics,
-                                           n_out, cfg.critic_hidden)
+                                           n_out, cfg.critic_hidden, cfg.critic_layer_norm)
         self.actor.to(self.device)
         self.critics.to(self.device)
         self.critic_opt = torch.optim.Adam(self.critics.parameters(), lr=cfg.critic_lr)
@@ -138,6 +139,9 @@ class SDAC:
         self.total_steps = 0          # transitions observed (all streams)
         self.num_updates = 0
         self.last_update_step = 0
+        #: streams whose states enter the policy step (bool (num_streams,)); None = every
+        #: stream. A run setting, not saved: see set_policy_streams.
+        self.policy_streams: torch.Tensor | None = None
 
     # --- properties ---------------------------------------------------------------------------
     @property
@@ -387,7 +391,16 @@ class SDAC:
                 live = (live_transitions(flat(batch.obs), flat(batch.next_obs))
                         if cfg.policy_frozen != 'act' else None)
                 states = (obs_n, action, flat(batch.mu_logp), live)
-            stats.update(self._policy_step_on(*states))
+                if self.policy_streams is not None:
+                    # the segments of the policy's streams only (set_policy_streams)
+                    keep = self.policy_streams[batch.stream.cpu()].repeat_interleave(length)
+                    stats['policy_states/other_streams'] = float(1.0 - keep.float().mean())
+                    keep = keep.to(self.device)
+                    states = tuple(None if x is None else x[keep] for x in states)
+            if states[0].shape[0] == 0:   # no segment of the policy's streams in the batch
+                stats.update(NO_STEP)
+            else:
+                stats.update(self._policy_step_on(*states))
         self._sync()
         t_policy = time.perf_counter()
         stats['time/policy'] = t_policy - t_critic
@@ -402,14 +415,15 @@ class SDAC:
     def sample_policy_states(self, n: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor,
                                                     torch.Tensor | None]:
         """n independent replay transitions for the policy step, from the newest
-        `policy_window` steps when set: (normalised obs (n, obs_dim), action (n, A),
-        log μ (n,), live mask (n,), or None when `policy_frozen` is 'act') on the agent's
-        device."""
+        `policy_window` steps when set and from the `policy_streams` only: (normalised obs
+        (n, obs_dim), action (n, A), log μ (n,), live mask (n,), or None when
+        `policy_frozen` is 'act') on the agent's device."""
         window = self.cfg.policy_window
         newest = max(1, window // self.num_streams) if window else None
         mark = self.cfg.policy_frozen != 'act'
         keys = ('obs', 'action', 'mu_logp') + (('next_obs',) if mark else ())
-        draw = self.replay.sample_transitions(n, keys=keys, generator=self._gen, newest=newest)
+        draw = self.replay.sample_transitions(n, keys=keys, generator=self._gen, newest=newest,
+                                              streams=self.policy_streams)
         draw = {k: v.to(self.device) for k, v in draw.items()}
         live = live_transitions(draw['obs'], draw['next_obs']) if mark else None
         return self.normalizer.normalize(draw['obs']), draw['action'], draw['mu_logp'], live
@@ -678,6 +692,24 @@ class SDAC:
         stats['time/line_search'] = times[3] - times[2]
         return stats
 
+    def set_policy_streams(self, streams) -> None:
+        """Take the policy step's states (surrogates J and F_k, their gradients, Fisher
+        products, line search) from these replay streams only: a sequence of stream ids, or
+        None for every stream (the paper). The critics still learn on every stream. The
+        training loop sets it for TrainConfig.explorer_states 'drop', so the states of robots
+        that act with a wider noise than the policy's do not enter F_k."""
+        if streams is None:
+            self.policy_streams = None
+            return
+        ids = [int(i) for i in streams]
+        p = self.replay.num_streams
+        if not ids or any(not 0 <= i < p for i in ids) or len(set(ids)) != len(ids):
+            raise ValueError(f'policy streams must be distinct stream ids in [0, {p}), at '
+                             f'least one, got {list(streams)!r}')
+        mask = torch.zeros(p, dtype=torch.bool)
+        mask[ids] = True
+        self.policy_streams = mask
+
     def set_log_std_max(self, log_std_max: float) -> None:
         """Move the upper clamp of the actor's log σ (the training loop's
         `log_std_max_schedule`); the weights stay, so where the head's raw log σ lies above
@@ -793,8 +825,10 @@ class SDAC:
         diff = {k: (dims.get(k), v) for k, v in mine.items() if dims.get(k) != v}
         cfg = meta.get('config', {})
         mine_cfg = self.cfg.to_dict()
-        diff.update({k: (cfg.get(k), mine_cfg[k]) for k in ARCHITECTURE_FIELDS
-                     if cfg.get(k) != mine_cfg[k]})
+        # a field the checkpoint's config lacks is older than the field: its default
+        defaults = SDACConfig().to_dict()
+        diff.update({k: (cfg.get(k, defaults[k]), mine_cfg[k]) for k in ARCHITECTURE_FIELDS
+                     if cfg.get(k, defaults[k]) != mine_cfg[k]})
         if diff:
             detail = ', '.join(f'{k}: checkpoint {a!r} vs agent {b!r}' for k, (a, b) in
                                diff.items())

@@ -78,6 +78,9 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
                   'σ·e^explorer_log_std_offset (data collection only; 0 = off)',
                   (0, 4096)),
     'explorer_log_std_offset': ('local: Δ ≥ 0 added to the explorers\' log σ', (0.0, 10.0)),
+    'explorer_states': ("local: keep: the explorers' states enter the policy step too; drop: "
+                        "the policy step uses the policy's own robots' states only",
+                        ('keep', 'drop')),
     'collector': ('local: in-process fleet; topic: transitions from /sdac/transitions',
                   ('local', 'topic')),
     'tensorboard': ('also write TensorBoard scalars to run_dir/tb (if torch.utils.tensorboard '

@@ -109,6 +109,16 @@ class TrainConfig:
     command-curriculum gates. 0: off (every robot acts with the policy, the paper)."""
     explorer_log_std_offset: float = 1.0
     """Δ ≥ 0 of `explorers`: their log σ is the policy's plus Δ (1.0: σ × 2.7)."""
+    explorer_states: str = 'keep'
+    """Whether the explorers' states enter the policy step ('keep' | 'drop'; no effect
+    without explorers). The critics learn on every robot's transitions either way.
+    - 'keep' (session 37): J and F_k are measured over every robot's states, so the
+      explorers' falls (75-100 % per round at σ·e on Cassie) keep F_tilt above d and most
+      updates are recovery steps, although the policy's own robots do not fall.
+    - 'drop': J, F_k, their gradients, the Fisher products and the line search use the
+      policy's own robots' states only (SDAC.set_policy_streams): the constraint measures
+      the policy the step changes, while the critics' ∂Q/∂a still come from the wider
+      actions."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False
@@ -151,6 +161,9 @@ class TrainConfig:
                 or not (math.isfinite(delta) and delta >= 0.0):
             raise ValueError(f'explorer_log_std_offset must be finite and >= 0, got '
                              f'{self.explorer_log_std_offset!r}')
+        if self.explorer_states not in ('keep', 'drop'):
+            raise ValueError(f"explorer_states must be 'keep' or 'drop', got "
+                             f"{self.explorer_states!r}")
         if self.explorers and self.collector != 'local':
             raise ValueError('explorers needs collector: local (the ROS actors act with the '
                              'policy)')

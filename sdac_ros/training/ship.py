@@ -67,8 +67,10 @@ def _explorer_lines(train_cfg: dict) -> list[str]:
     if not k:
         return []
     delta = float(train_cfg.get('explorer_log_std_offset', 1.0))
+    states = ('; the policy step used the other robots\' states only'
+              if train_cfg.get('explorer_states') == 'drop' else '')
     return [f'- explorers: {k} of {train_cfg.get("num_envs")} training robots acted with '
-            f'σ·e^{delta:g} (data collection only; the policy acts with its own σ)']
+            f'σ·e^{delta:g} (data collection only; the policy acts with its own σ{states})']
 
 
 HELDOUT_SEEDS = (1, 2, 3)

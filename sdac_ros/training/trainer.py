@@ -255,6 +255,9 @@ class Trainer:
             except ValueError as exc:
                 raise ValueError(f'log_std_max_schedule at step {start}: {exc}') from None
         self._apply_log_std_schedule()                          # the cap of this step
+        if cfg.explorers and cfg.explorer_states == 'drop':
+            # the policy step on the policy's own robots' states (TrainConfig.explorer_states)
+            self.agent.set_policy_streams(range(cfg.num_envs - cfg.explorers))
         # rows after the checkpoint's step were logged by a run that was then killed
         self.logger = CsvLog(self.run_dir / 'progress.csv', max_steps=self.steps)
         self.eval_log = CsvLog(self.run_dir / 'eval.csv', max_steps=self.steps)
