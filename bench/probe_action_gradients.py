@@ -26,6 +26,9 @@ training ranges:
    risk and reward that Δa makes.
    The step is the natural-gradient realisation of the critics' gradients in the actor's
    parameters; a cosine near 0 means it does not move the actions the way the critics ask.
+3. With `--units`: per signal, the critics' live hidden units (ReLU > 0) on the policy's own
+   states and the share of states where the risk has no action gradient at all (session 38:
+   on a Cassie checkpoint the tilt critics had none on 35 % of the states).
 
 Session 25 (docs/sessions/2026-12-16-session25.md): on a walled Cassie checkpoint the tilt
 critic's descent cut the tilt cost 0.143 → 0.057 (ascent 0.503) at ε = 0.015, while the
@@ -36,7 +39,7 @@ Usage: python bench/probe_action_gradients.py CHECKPOINT RUN_CONFIG [--signal 1]
        [--robots 32] [--steps 300] [--seed 5] [--modes none,descent,ascent,random,reward]
        [--no-step] [--policy-states N] [--policy-window N] [--cg-iters N]
        [--fisher-subsample F] [--reach-fraction R] [--policy-frozen act|drop|fixed]
-       [--policy-streams N]
+       [--policy-streams N] [--units]
 """
 from __future__ import annotations
 
@@ -80,6 +83,46 @@ def unit_action_gradient(agent: SDAC, obs_n: torch.Tensor, a0: torch.Tensor, sig
     """∇_a of risk_per_state at a₀, normalised per state (N, A)."""
     g = action_gradient(agent, obs_n, a0, signal)
     return g / (g.norm(dim=1, keepdim=True) + 1e-12)
+
+
+def critic_units(agent: SDAC, obs_n: torch.Tensor, a0: torch.Tensor) -> list[dict]:
+    """Per signal: how many of its critics' hidden units are live (> 0) at (s, a₀), and on
+    what share of the states its risk has no action gradient at all (every path from a
+    through a ReLU is cut: Z(s, ·) is constant there). One dict per signal: 'zero_grad',
+    and per hidden layer i 'live_median_i' (median over states and critics of the live
+    share) and 'dead_i' (share of (state, critic) pairs with no live unit)."""
+    critics = agent.critics
+    with torch.no_grad():
+        layers = critics.hidden_layers(obs_n, a0)
+    out = []
+    for k in range(agent.num_signals):
+        grad = action_gradient(agent, obs_n, a0, k)
+        row = {'zero_grad': float((grad.norm(dim=1) == 0).float().mean())}
+        members = slice(k * critics.n_critics, (k + 1) * critics.n_critics)
+        for i, x in enumerate(layers):
+            live = (x[members] > 0).float().mean(-1)                  # (C, N) live share
+            row[f'live_median_{i + 1}'] = float(live.median())
+            row[f'dead_{i + 1}'] = float((live == 0).float().mean())
+        out.append(row)
+    return out
+
+
+def on_policy_states(agent: SDAC, task: dict, robot: str, n: int, seed: int,
+                     steps: int = 100) -> tuple[torch.Tensor, torch.Tensor]:
+    """Normalised states of a deterministic rollout of `steps` steps from a reset, n robots,
+    and the policy's actions a₀ = tanh μ(s) there."""
+    env = _env(task, robot, n, seed)
+    try:
+        obs, seen = env.reset(seed=seed), []
+        for _ in range(steps):
+            obs = env.step(agent.act(obs, deterministic=True)[0]).obs
+            seen.append(obs.copy())
+    finally:
+        env.close()
+    o = agent.normalizer.normalize(torch.as_tensor(np.concatenate(seen), dtype=torch.float32))
+    with torch.no_grad():
+        a0 = torch.tanh(agent.actor.dist_params(o)[0])
+    return o, a0
 
 
 def global_cosine(x: torch.Tensor, y: torch.Tensor) -> float:
@@ -135,17 +178,7 @@ def step_alignment(agent: SDAC, task: dict, robot: str, signal: int, n: int, see
                    states_steps: int = 100) -> dict[str, float]:
     """One update from the checkpoint; Δa of its step against −∇_a F_k on on-policy states
     (the states of a deterministic rollout of `states_steps` steps from a reset)."""
-    env = _env(task, robot, n, seed)
-    try:
-        obs, seen = env.reset(seed=seed), []
-        for _ in range(states_steps):
-            obs = env.step(agent.act(obs, deterministic=True)[0]).obs
-            seen.append(obs.copy())
-    finally:
-        env.close()
-    o = agent.normalizer.normalize(torch.as_tensor(np.concatenate(seen), dtype=torch.float32))
-    with torch.no_grad():
-        a0 = torch.tanh(agent.actor.dist_params(o)[0])
+    o, a0 = on_policy_states(agent, task, robot, n, seed, states_steps)
     grad_f = action_gradient(agent, o, a0, signal)
     grad_r = action_gradient(agent, o, a0, 0)                  # the reward critics' ascent
     stats = agent.update()
@@ -179,6 +212,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--seed', type=int, default=5)
     p.add_argument('--modes', default=','.join(MODES))
     p.add_argument('--no-step', action='store_true', help='skip the policy-step measurement')
+    p.add_argument('--units', action='store_true',
+                   help="also the critics' live hidden units and zero action gradients on "
+                        "the policy's own states")
     p.add_argument('--policy-states', type=int, default=None)
     p.add_argument('--policy-window', type=int, default=None)
     p.add_argument('--cg-iters', type=int, default=None)
@@ -202,6 +238,15 @@ def main(argv: list[str] | None = None) -> int:
                                  args.robots, args.steps, args.seed)
         print(f'  {mode:8s} costs {np.array2string(c, precision=4)}  reward/step {r:.4f}',
               flush=True)
+    if args.units:
+        o, a0 = on_policy_states(agent, task, run.robot, args.robots, args.seed)
+        names = ['reward'] + [f'cost {k}' for k in range(1, agent.num_signals)]
+        for name, row in zip(names, critic_units(agent, o, a0)):
+            layers = ', '.join(f"layer {key[-1]}: median live {row[key]:.1%}, no live unit on "
+                               f"{row['dead_' + key[-1]]:.0%}" for key in row
+                               if key.startswith('live_median_'))
+            print(f"  critics of {name}: no action gradient on {row['zero_grad']:.0%} of "
+                  f"{len(o)} on-policy states; {layers}", flush=True)
     if not args.no_step:
         over = {k: v for k, v in (('policy_states', args.policy_states),
                                   ('policy_window', args.policy_window),

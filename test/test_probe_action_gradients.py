@@ -53,3 +53,26 @@ def test_perturbed_rollouts(probe, agent):
     assert r != r0
     with pytest.raises(ValueError, match='mode'):
         run('sideways', 0.1)
+
+
+def test_critic_units_count_live_units_and_states_without_an_action_gradient(probe):
+    """A critic whose second layer is cut off everywhere (large negative biases) is constant
+    in a: every state then counts as dead and as having no action gradient."""
+    from sdac_ros.agent import SDAC, SDACConfig
+    agent = SDAC(6, 2, 2, SDACConfig(actor_hidden=(16, 16), critic_hidden=(16, 16),
+                                     cost_limits=(0.1, 0.2)),
+                 device='cpu')
+    o, a0 = torch.randn(40, 6), torch.rand(40, 2) * 2 - 1
+    rows = probe.critic_units(agent, o, a0)
+    assert len(rows) == 3
+    for row in rows:
+        assert row['zero_grad'] == 0.0 and 0.0 < row['live_median_1'] < 1.0
+        assert row['dead_1'] == 0.0 and set(row) == {'zero_grad', 'live_median_1', 'dead_1',
+                                                     'live_median_2', 'dead_2'}
+    c = agent.critics.n_critics
+    with torch.no_grad():                      # kill the tilt critics' (signal 1) layer 2
+        agent.critics.biases[0][c:2 * c].sub_(100.0)
+    rows = probe.critic_units(agent, o, a0)
+    assert rows[1]['zero_grad'] == 1.0 and rows[1]['dead_2'] == 1.0
+    assert rows[1]['live_median_2'] == 0.0 and rows[1]['dead_1'] == 0.0
+    assert rows[0]['zero_grad'] == 0.0 and rows[2]['zero_grad'] == 0.0

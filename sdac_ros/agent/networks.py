@@ -168,7 +168,15 @@ class QuantileCritics(nn.Module):
         Returns:
             (S, C, N, n_out) atoms.
         """
-        s, c, e = self.n_signals, self.n_critics, self.n_members
+        x = self.hidden_layers(obs_n, act, obs_feat)[-1]
+        w, b = self.weights[-1], self.biases[-1]
+        return torch.baddbmm(b, x, w).view(self.n_signals, self.n_critics, -1, self.n_out)
+
+    def hidden_layers(self, obs_n: torch.Tensor | None, act: torch.Tensor,
+                      obs_feat: torch.Tensor | None = None) -> list[torch.Tensor]:
+        """Every hidden layer's activations, each (E, N, h_i), member e = signal·C + critic
+        (arguments as in forward)."""
+        s, e = self.n_signals, self.n_members
         if obs_feat is None:
             obs_feat = self.obs_features(obs_n)
         n = obs_feat.shape[0]
@@ -180,12 +188,10 @@ class QuantileCritics(nn.Module):
             w = self.w_act.view(self.act_dim, s, -1).transpose(0, 1)        # (S, A, C·h₁)
             pre = obs_feat + torch.bmm(act, w).transpose(0, 1).reshape(n, -1)
         x = self._activate(pre.view(n, e, -1)).transpose(0, 1)             # (E, N, h₁)
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
-            x = torch.baddbmm(b, x, w)                                       # x W + b
-            if i < last:
-                x = self._activate(x)
-        return x.view(s, c, n, self.n_out)
+        layers = [x]
+        for w, b in zip(self.weights[:-1], self.biases[:-1]):
+            layers.append(self._activate(torch.baddbmm(b, layers[-1], w)))   # act(x W + b)
+        return layers
 
     def _activate(self, x: torch.Tensor) -> torch.Tensor:
         """ReLU of a hidden layer's pre-activations (…, h), layer-normalised over the h units
