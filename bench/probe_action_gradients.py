@@ -233,7 +233,7 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f'--signal must be a cost index in 1..{agent.num_costs}')
     print(f'{args.checkpoint}: {run.robot}, {args.robots} robots x {args.steps} steps, '
           f'eps {args.eps}, signal {args.signal}')
-    for mode in args.modes.split(','):
+    for mode in filter(None, args.modes.split(',')):    # --modes '': no perturbed rollout
         c, r = perturbed_rollout(agent, task, run.robot, mode.strip(), args.eps, args.signal,
                                  args.robots, args.steps, args.seed)
         print(f'  {mode:8s} costs {np.array2string(c, precision=4)}  reward/step {r:.4f}',
