@@ -705,7 +705,7 @@ class SDAC:
         p = self.replay.num_streams
         if not ids or any(not 0 <= i < p for i in ids) or len(set(ids)) != len(ids):
             raise ValueError(f'policy streams must be distinct stream ids in [0, {p}), at '
-                             f'least one, got {list(streams)!r}')
+                             f'least one, got {ids!r}')
         mask = torch.zeros(p, dtype=torch.bool)
         mask[ids] = True
         self.policy_streams = mask
