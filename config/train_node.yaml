@@ -30,6 +30,9 @@
     explorers: 0                 # local: the fleet's last N robots act with σ·e^Δ (0 = off)
     explorer_log_std_offset: 1.0 # local: Δ of the explorers' log σ
     explorer_states: keep        # local: keep | drop the explorers' states in the policy step
+    step_check_robots: 0         # MuJoCo rollout test of each policy step on N robots (0 = off)
+    step_check_steps: 250        # control steps of each step-check rollout
+    step_check_noise: 0.0        # step-check action noise, multiple of the policy's σ
     collector: local             # local (in-process fleet) | topic (/sdac/transitions)
     tensorboard: false           # also TensorBoard scalars in run_dir/tb
     # --- the node ---

@@ -449,3 +449,36 @@ def test_policy_frozen_config():
     # the option's first name (session 12's bool) is gone: an unknown key, named
     with pytest.raises(KeyError, match='policy_skip_frozen'):
         small_config(policy_skip_frozen=True)
+
+
+def test_step_check_vetoes_a_step_that_lets_more_robots_fall():
+    """SDAC.set_step_check (TrainConfig.step_check_robots): the check runs on ψ_old and then
+    on the line search's step ψ; more falls at ψ → no step, the actor stays at ψ_old."""
+    for falls, vetoed in (((0, 1), True), ((2, 2), False), ((3, 1), False)):
+        agent = filled_agent()
+        seen = []
+
+        def check(a, falls=falls, seen=seen):
+            seen.append(parameters_to_vector(a.actor.parameters()).clone())
+            return falls[len(seen) - 1]
+        agent.set_step_check(check)
+        before = parameters_to_vector(agent.actor.parameters()).clone()
+        stats = agent.update()
+        assert stats['line_search/accepted'] == (0.0 if vetoed else 1.0)
+        assert len(seen) == 2 and torch.equal(seen[0], before)
+        assert not torch.equal(seen[1], before)          # the check saw the stepped actor
+        assert stats['step_check/vetoed'] == float(vetoed)
+        assert (stats['step_check/falls_old'], stats['step_check/falls_new']) == falls
+        after = parameters_to_vector(agent.actor.parameters())
+        assert torch.equal(after, before) if vetoed else torch.equal(after, seen[1])
+
+
+def test_step_check_off_and_bad_values():
+    agent = filled_agent()
+    stats = agent.update()
+    assert agent.step_check is None and not any(k.startswith('step_check/') for k in stats)
+    with pytest.raises(ValueError, match='step check must be callable'):
+        agent.set_step_check(3)
+    agent.set_step_check(lambda a: 0)
+    agent.set_step_check(None)
+    assert agent.step_check is None

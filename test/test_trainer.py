@@ -779,3 +779,75 @@ def test_explorer_states_drop_takes_the_policy_step_on_the_policy_robots(tmp_pat
                          **over))
         assert t.agent.policy_streams is None
         t.close()
+
+
+def test_step_check_runs_both_policies_on_one_seeded_rollout_per_update(tmp_path):
+    """step_check_robots: the trainer hands the agent a StepCheck and seeds it per update (a
+    pure function of seed and update count); the policy steps log its verdicts."""
+    from sdac_ros.training.step_check import StepCheck
+
+    t = Trainer(tiny(tmp_path / 'c', 4 * 50 * 3, resume=False, step_check_robots=2,
+                     step_check_steps=10, step_check_noise=1.0))
+    check = t.agent.step_check
+    assert isinstance(check, StepCheck) and (check.robots, check.steps) == (2, 10)
+    seeds = []
+    inner = t.agent.update
+
+    def update(**kw):
+        seeds.append(check.seed)
+        calls = check.calls
+        stats = inner(**kw)
+        assert check.calls == calls + (2 if stats['step/none'] == 0.0 else 0)
+        return stats
+    t.agent.update = update
+    rows = run(t)
+    assert len(seeds) >= 2 and len(set(seeds)) == len(seeds)
+    assert any(r.get('step_check/falls_new', float('nan')) >= 0 for r in rows)
+    t2 = Trainer(tiny(tmp_path / 'c2', 10, resume=False, step_check_robots=2,
+                      step_check_steps=10))
+    t2.updates = 0
+    t2._seed_step_check()
+    first = t2.agent.step_check.seed
+    t2.close()
+    t2 = Trainer(tiny(tmp_path / 'c3', 10, resume=False, step_check_robots=2,
+                      step_check_steps=10))
+    t2._seed_step_check()
+    assert t2.agent.step_check.seed == first == seeds[0]
+    t2.close()
+    t = Trainer(tiny(tmp_path / 'off', 10, resume=False))
+    assert t.agent.step_check is None
+    t.close()
+
+
+def test_step_check_counts_falls_of_the_same_rollout_and_bad_settings_raise(tmp_path):
+    """StepCheck: a seeded rollout gives the same count twice; a robot counts once it fell."""
+    from sdac_ros.agent import SDAC, SDACConfig
+    from sdac_ros.training.step_check import StepCheck
+
+    check = StepCheck('mini_cheetah', {'episode_length': 50}, robots=3, steps=30, noise=1.0)
+    agent = SDAC(check.env.obs_dim, check.env.act_dim, 3,
+                 SDACConfig(actor_hidden=(16, 16), critic_hidden=(16, 16), init_log_std=0.5,
+                            random_start_steps=0, cost_limits=(0.025, 0.025, 0.4)))
+    check.seed = 11
+    first = check(agent)
+    assert 0 <= first <= 3 and check(agent) == first and check.calls == 2
+    falls = []
+    real_step = check.env.step
+
+    def step(actions):              # robot 1 falls at the fifth step
+        res = real_step(actions)
+        falls.append(1)
+        res.info['fallen'][:] = [False, len(falls) == 5, False]
+        return res
+    check.env.step = step
+    assert check(agent) == 1
+    check.close()
+    for bad in (dict(step_check_robots=-1), dict(step_check_robots=1.5),
+                dict(step_check_steps=0), dict(step_check_robots=True)):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            tiny(tmp_path, 10, **bad)
+    for bad in (-1.0, float('nan'), 'x', True):
+        with pytest.raises(ValueError, match='step_check_noise'):
+            tiny(tmp_path, 10, step_check_noise=bad)
+    with pytest.raises(ValueError, match='robots'):
+        StepCheck('mini_cheetah', {}, robots=0, steps=5)

@@ -528,6 +528,35 @@ def test_line_search_cap_is_honoured():
     assert torch.equal(res.params, params0)
 
 
+def test_line_search_accept_is_asked_once_on_the_first_passing_fraction():
+    """`accept` (the simulated step check): asked once, on the first fraction that passes
+    KL, J and F; False → no step (ψ₀, vetoed), True → that fraction is taken."""
+    def evaluate(p):
+        t = float(p[0])
+        return t, np.zeros(1), 0.04 * t * t      # KL ≤ 1.5ε from the fourth try (0.8³)
+
+    for verdict in (False, True):
+        asked: List[float] = []
+
+        def accept(p):
+            asked.append(float(p[0]))
+            return verdict
+        res = line_search(torch.zeros(1), torch.ones(1), evaluate, 0.0, [0.0], [-1.0],
+                          'trust_region', 0.01, accept=accept)
+        assert asked == [pytest.approx(0.8 ** 3)]
+        assert res.accepted is verdict and res.vetoed is (not verdict)
+        if verdict:
+            assert res.step_fraction == pytest.approx(0.8 ** 3) and res.kl > 0
+        else:
+            assert torch.equal(res.params, torch.zeros(1)) and res.step_fraction == 0.0
+            assert res.kl == 0.0 and res.J == 0.0
+    # never asked when no fraction passes the paper's tests
+    res = line_search(torch.zeros(1), torch.ones(1), lambda p: (-1.0, np.zeros(1), 0.0),
+                      0.0, [0.0], [-1.0], 'trust_region', 0.01,
+                      accept=lambda p: pytest.fail('accept asked'))
+    assert not res.accepted and not res.vetoed
+
+
 def test_line_search_tests_kl_objective_and_constraint_budget():
     d0 = torch.zeros(1)
 

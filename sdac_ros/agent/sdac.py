@@ -142,6 +142,8 @@ class SDAC:
         #: streams whose states enter the policy step (bool (num_streams,)); None = every
         #: stream. A run setting, not saved: see set_policy_streams.
         self.policy_streams: torch.Tensor | None = None
+        #: a simulated test of each policy step (set_step_check); None = none (the paper)
+        self.step_check: Callable[[SDAC], int] | None = None
 
     # --- properties ---------------------------------------------------------------------------
     @property
@@ -643,9 +645,13 @@ class SDAC:
                                        reach_fraction=cfg.reach_fraction)
             self._sync()
             times.append(time.perf_counter())
+            check: dict[str, float] = {}
+            accept = None if self.step_check is None else (
+                lambda flat: self._step_check_accepts(sur.params0, flat, check))
             result = tr.line_search(sur.params0, step.direction.detach(), sur.evaluate, sur.J0,
                                     sur.F0, step.c, step.kind, cfg.trust_region_eps,
-                                    cfg.line_search_decay, cfg.line_search_max_iters, d=d)
+                                    cfg.line_search_decay, cfg.line_search_max_iters, d=d,
+                                    accept=accept)
             vector_to_parameters(result.params, params)
             self._sync()
             times.append(time.perf_counter())
@@ -681,6 +687,10 @@ class SDAC:
         stats['line_search/accepted'] = 1.0 if result.accepted else 0.0
         stats['line_search/backtracks'] = float(result.n_backtracks)
         stats['line_search/step_fraction'] = float(result.step_fraction)
+        if self.step_check is not None:
+            stats['step_check/vetoed'] = 1.0 if result.vetoed else 0.0
+            stats['step_check/falls_old'] = check.get('falls_old', math.nan)
+            stats['step_check/falls_new'] = check.get('falls_new', math.nan)
         stats['entropy'] = entropy
         # σ pinned by the clamp (no gradient reaches it): 1 = σ is e^log_std_max everywhere
         stats['log_std/saturated'] = actor.log_std_saturation(raw_log_std)
@@ -691,6 +701,29 @@ class SDAC:
         stats['time/policy_direction'] = times[2] - times[1]
         stats['time/line_search'] = times[3] - times[2]
         return stats
+
+    def _step_check_accepts(self, params0: torch.Tensor, flat: torch.Tensor,
+                            out: dict[str, float]) -> bool:
+        """The line search's last test (set_step_check): the stepped actor ψ may let no more
+        simulated robots fall than ψ_old on the same rollout. Leaves the actor at ψ."""
+        params = list(self.actor.parameters())
+        vector_to_parameters(params0, params)
+        falls_old = int(self.step_check(self))
+        vector_to_parameters(flat, params)
+        falls_new = int(self.step_check(self))
+        out.update(falls_old=float(falls_old), falls_new=float(falls_new))
+        return falls_new <= falls_old
+
+    def set_step_check(self, check: Callable[[SDAC], int] | None) -> None:
+        """A simulated test of every policy step, outside the paper's method (None: none).
+        check(agent) runs the agent's actor as it now is and returns how many robots fell;
+        the line search then takes its first step that passes the paper's tests only when
+        check(ψ) ≤ check(ψ_old), and otherwise takes no step (stats step_check/*). The
+        check must use the same commands and noise for both calls of one update. A run
+        setting, not saved: the training loop sets it for TrainConfig.step_check_robots."""
+        if check is not None and not callable(check):
+            raise ValueError(f'step check must be callable or None, got {check!r}')
+        self.step_check = check
 
     def set_policy_streams(self, streams) -> None:
         """Take the policy step's states (surrogates J and F_k, their gradients, Fisher

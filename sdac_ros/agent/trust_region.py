@@ -747,6 +747,8 @@ class LineSearchResult:
     """Objective at the returned params."""
     F: np.ndarray
     """Constraint surrogates at the returned params, (K,)."""
+    vetoed: bool = False
+    """True when a fraction passed every test but `accept` turned it down (no step)."""
 
 
 def line_search(
@@ -761,6 +763,7 @@ def line_search(
     decay: float = 0.8,
     max_iters: int = 10,
     d: Optional[ArrayLike] = None,
+    accept: Optional[Callable[[torch.Tensor], bool]] = None,
 ) -> LineSearchResult:
     """Backtracking line search of the SDAC policy step, with an iteration cap.
 
@@ -772,6 +775,11 @@ def line_search(
         F_k(ψ) − F_k(ψ₀) ≤ max(−c_k, 0) for every k.
     Non-finite evaluations are rejected. After the cap (or for kind 'none') it returns ψ₀ with
     accepted False (no step).
+
+    accept(params_flat) -> bool, optional: a last test of the first β that passes the others
+    (e.g. a simulated rollout, TrainConfig.step_check_robots). It is asked once: on False the
+    search returns ψ₀ with accepted False and vetoed True, since a smaller fraction of the
+    same direction is a nearly identical policy.
 
     evaluate(params_flat) -> (J, F (K,), kl) at the given flat parameters.
     """
@@ -810,6 +818,8 @@ def line_search(
               and (violated or J >= J0)                # objective must not drop
               and np.all(F - F0 <= allowed_rise))      # constraints within their budget
         if ok:
+            if accept is not None and not accept(params):
+                return LineSearchResult(params0, False, 0.0, i, 0.0, J0, F0, vetoed=True)
             return LineSearchResult(params, True, fraction, i, kl, J, F)
         fraction *= decay
     return no_step

@@ -81,6 +81,12 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
     'explorer_states': ("local: keep: the explorers' states enter the policy step too; drop: "
                         "the policy step uses the policy's own robots' states only",
                         ('keep', 'drop')),
+    'step_check_robots': ('a MuJoCo rollout on this many robots tests each policy step: no '
+                          'step if it lets more robots fall than the old policy (0 = off)',
+                          (0, 4096)),
+    'step_check_steps': ('control steps of each step-check rollout', (1, 100000)),
+    'step_check_noise': ("step-check action noise as a multiple of the policy's σ (0 = "
+                         'deterministic)', (0.0, 10.0)),
     'collector': ('local: in-process fleet; topic: transitions from /sdac/transitions',
                   ('local', 'topic')),
     'tensorboard': ('also write TensorBoard scalars to run_dir/tb (if torch.utils.tensorboard '

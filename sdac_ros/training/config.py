@@ -119,6 +119,20 @@ class TrainConfig:
       policy's own robots' states only (SDAC.set_policy_streams): the constraint measures
       the policy the step changes, while the critics' ∂Q/∂a still come from the wider
       actions."""
+    step_check_robots: int = 0
+    """A simulated test of every policy step, outside the paper's method (0: off, the
+    paper). With n > 0 the line search's step ψ (the first fraction that passes the paper's
+    KL, J and F_k tests) is taken only if a MuJoCo rollout of ψ, `step_check_steps` steps
+    on n robots with the evaluation's commands and tilt indicator, lets no more robots fall
+    than the same rollout of ψ_old (same seed: same commands, poses and noise); otherwise
+    no step (log: step_check/vetoed, falls_old, falls_new; sdac_ros/training/step_check.py).
+    Why: on Cassie the critics' surrogates miss the falls a reward step leads to (session
+    38). Cost: two rollouts of n × step_check_steps env steps per policy step."""
+    step_check_steps: int = 250
+    """Control steps of each step-check rollout (250: 5 s)."""
+    step_check_noise: float = 0.0
+    """Action noise of the step-check rollouts as a multiple of the policy's σ (0: the
+    deterministic policy, as evaluated; 1: the training noise)."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False
@@ -167,6 +181,16 @@ class TrainConfig:
         if self.explorers and self.collector != 'local':
             raise ValueError('explorers needs collector: local (the ROS actors act with the '
                              'policy)')
+        for name in ('step_check_robots', 'step_check_steps'):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0 \
+                    or (name == 'step_check_steps' and v < 1):
+                raise ValueError(f'{name} must be an integer >= '
+                                 f'{0 if name == "step_check_robots" else 1}, got {v!r}')
+        noise = self.step_check_noise
+        if isinstance(noise, bool) or not isinstance(noise, (int, float)) \
+                or not (math.isfinite(noise) and noise >= 0.0):
+            raise ValueError(f'step_check_noise must be finite and >= 0, got {noise!r}')
         if self.collector not in ('local', 'topic'):
             raise ValueError(f"collector must be 'local' or 'topic', got {self.collector!r}")
         if self.device not in ('auto', 'cpu', 'cuda') and not self.device.startswith('cuda:'):

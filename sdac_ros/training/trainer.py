@@ -206,6 +206,7 @@ class Trainer:
         self.cost_names = tuple(self.env.cost_names) if self.env is not None else COST_NAMES
         self.cost_limits = tuple(limits)
         self._tb = None
+        self._step_check = None          # TrainConfig.step_check_robots (set below)
         self._best_checkpoint_due = False   # set by run_evaluation, written at the round end
         self._unlock = None
         try:
@@ -214,6 +215,12 @@ class Trainer:
             self._unlock = weakref.finalize(self, _unlock_run_dir,
                                             _lock_run_dir(self.run_dir))
             self._open_run_dir(obs_dim, act_dim, num_costs, streams)
+            if cfg.step_check_robots:
+                from sdac_ros.training.step_check import StepCheck
+                self._step_check = StepCheck(cfg.robot, cfg.task, cfg.step_check_robots,
+                                             cfg.step_check_steps, cfg.step_check_noise,
+                                             cfg.num_threads)
+                self.agent.set_step_check(self._step_check)
         except BaseException:
             self.close()                       # the fleet's threads and the folder's lock
             raise
@@ -371,6 +378,13 @@ class Trainer:
             self.agent.set_log_std_max(log_std_cap(self.cfg.log_std_max_schedule, self.steps,
                                                    self.agent.cfg.log_std_max))
 
+    def _seed_step_check(self) -> None:
+        """One step-check seed per update, a pure function of (seed, update): ψ_old and ψ
+        of this update see the same rollout, and a resumed run the same sequence."""
+        if self._step_check is not None:
+            self._step_check.seed = int(np.random.SeedSequence(
+                [self.cfg.seed, self.updates, 7]).generate_state(1)[0])
+
     def _policy_step_due(self) -> bool:
         """False during the critic warm-up: this run_dir's first `critic_warmup_updates`
         updates (a warm start from another run's checkpoint counts from its update count)."""
@@ -449,6 +463,7 @@ class Trainer:
                 self.steps_since_update += n
                 if self._update_due(self.sdac_cfg.random_start_steps):
                     self.steps_since_update = 0
+                    self._seed_step_check()
                     stats = self.agent.update(
                         policy_step=self._policy_step_due())
                     self.updates += 1
@@ -610,6 +625,7 @@ class Trainer:
         t0 = time.perf_counter()
         self.steps_since_update = 0
         self._apply_log_std_schedule()
+        self._seed_step_check()
         stats = self.agent.update(policy_step=self._policy_step_due())
         self.updates += 1
         self.elapsed += time.perf_counter() - t0
@@ -629,6 +645,8 @@ class Trainer:
     def close(self) -> None:
         if self.env is not None:
             self.env.close()
+        if self._step_check is not None:
+            self._step_check.close()
         if self._tb is not None:
             self._tb.close()
         if self._unlock is not None:
