@@ -803,6 +803,8 @@ def test_step_check_runs_both_policies_on_one_seeded_rollout_per_update(tmp_path
     rows = run(t)
     assert len(seeds) >= 2 and len(set(seeds)) == len(seeds)
     assert any(r.get('step_check/falls_new', float('nan')) >= 0 for r in rows)
+    assert all(0 <= r['round/vetoed'] <= r['round/trust_region'] + r['round/recovery']
+               for r in rows if 'round/vetoed' in r)
     t2 = Trainer(tiny(tmp_path / 'c2', 10, resume=False, step_check_robots=2,
                       step_check_steps=10))
     t2.updates = 0

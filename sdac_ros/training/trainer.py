@@ -499,6 +499,10 @@ class Trainer:
                 for key in kinds:
                     row['round/' + key.removeprefix('step/')] = int(
                         sum(stats.get(key, 0.0) for stats in pending))
+                if any('step_check/vetoed' in stats for stats in pending):
+                    # TrainConfig.step_check_robots: the round's steps the rollout turned down
+                    row['round/vetoed'] = int(sum(stats.get('step_check/vetoed', 0.0)
+                                                  for stats in pending))
             row['eval'] = None
             if self.cfg.eval_every and (self.steps // self.cfg.eval_every
                                         > (self.steps - n * ep_len) // self.cfg.eval_every):
