@@ -29,6 +29,7 @@
     log_std_max_schedule: '{}'   # actor log-std cap from an env step on, '{400000: -4.0}'
     explorers: 0                 # local: the fleet's last N robots act with σ·e^Δ (0 = off)
     explorer_log_std_offset: 1.0 # local: Δ of the explorers' log σ
+    explorer_push: 0.0           # local: η, the explorers' mean along the reward ascent
     explorer_states: keep        # local: keep | drop the explorers' states in the policy step
     step_check_robots: 0         # MuJoCo rollout test of each policy step on N robots (0 = off)
     step_check_steps: 250        # control steps of each step-check rollout

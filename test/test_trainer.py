@@ -737,7 +737,8 @@ def test_explorers_act_with_a_wider_noise_and_their_falls_are_counted_apart(tmp_
     seen = []
     real_act = agent.act
 
-    def act(o, deterministic=False, log_std_offset=None):
+    def act(o, deterministic=False, log_std_offset=None, mean_push=None):
+        assert mean_push is None                 # explorer_push off
         if not deterministic:
             seen.append(None if log_std_offset is None else np.array(log_std_offset))
         return real_act(o, deterministic=deterministic, log_std_offset=log_std_offset)
@@ -853,3 +854,58 @@ def test_step_check_counts_falls_of_the_same_rollout_and_bad_settings_raise(tmp_
             tiny(tmp_path, 10, step_check_noise=bad)
     with pytest.raises(ValueError, match='robots'):
         StepCheck('mini_cheetah', {}, robots=0, steps=5)
+
+
+def test_explorer_push_moves_the_explorers_mean_along_the_reward_ascent(tmp_path, monkeypatch):
+    """explorer_push η: the explorers' pre-tanh mean moves by η along the unit ascent of the
+    reward critics' mean, log μ is the shifted distribution's, and the other robots (and
+    deterministic actions) are untouched."""
+    from sdac_ros.agent.networks import squashed_log_prob
+    t = Trainer(tiny(tmp_path / 'p', 2 * 4 * 50, resume=False, explorers=2,
+                     explorer_log_std_offset=0.0, explorer_push=0.05))
+    agent = t.agent
+    agent.total_steps = agent.cfg.random_start_steps          # past the uniform start
+    obs = np.random.default_rng(1).standard_normal((6, t.env.obs_dim)).astype(np.float32)
+    push = np.r_[np.zeros(3), 0.05 * np.ones(3)]
+    state = agent._gen.get_state()
+    a_plain, _ = agent.act(obs)
+    agent._gen.set_state(state)                               # the same noise z
+    a_push, logp = agent.act(obs, mean_push=push)
+    o = agent.normalizer.normalize(torch.as_tensor(obs))
+    mean, log_std = agent.actor.dist_params(o)
+    u = mean.detach().clone().requires_grad_(True)
+    (g,) = torch.autograd.grad(agent.critics(o, torch.tanh(u))[0].mean(dim=(0, 2)).sum(), u)
+    g_hat = g / g.norm(dim=1, keepdim=True)
+    shift = (torch.atanh(torch.as_tensor(a_push, dtype=torch.float64))
+             - torch.atanh(torch.as_tensor(a_plain, dtype=torch.float64))).float()
+    np.testing.assert_allclose(shift[:3].numpy(), 0.0, atol=1e-5)
+    np.testing.assert_allclose(shift[3:].numpy(), 0.05 * g_hat[3:].detach().numpy(),
+                               atol=2e-4)
+    with torch.no_grad():
+        u_st = torch.atanh(torch.as_tensor(a_push).clamp(-1 + 1e-6, 1 - 1e-6))
+        expect = squashed_log_prob(u_st, mean + torch.as_tensor(push, dtype=torch.float32)
+                                   [:, None] * g_hat, log_std)
+    np.testing.assert_allclose(logp, expect.numpy(), rtol=1e-4, atol=1e-3)
+    np.testing.assert_array_equal(agent.act(obs, deterministic=True, mean_push=push)[0],
+                                  agent.act(obs, deterministic=True)[0])
+    for bad in (np.ones(2), -np.ones(6)):
+        with pytest.raises(ValueError, match='mean_push'):
+            agent.act(obs, mean_push=bad)
+    # the trainer passes η for its last two robots
+    agent.total_steps = 0
+    seen = []
+    real_act = agent.act
+
+    def act(o, deterministic=False, log_std_offset=None, mean_push=None):
+        if not deterministic:
+            seen.append(np.array(mean_push))
+        return real_act(o, deterministic=deterministic, log_std_offset=log_std_offset,
+                        mean_push=mean_push)
+    monkeypatch.setattr(agent, 'act', act)
+    run(t)
+    assert seen and all(list(s) == [0, 0, 0.05, 0.05] for s in seen)
+    for bad in (-0.1, float('nan'), 'x', True):
+        with pytest.raises(ValueError, match='explorer_push'):
+            tiny(tmp_path, 10, explorers=1, explorer_push=bad)
+    with pytest.raises(ValueError, match='explorer_push needs explorers'):
+        tiny(tmp_path, 10, explorer_push=0.1)

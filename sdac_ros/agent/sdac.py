@@ -198,14 +198,18 @@ class SDAC:
         return out
 
     # --- acting -------------------------------------------------------------------------------
-    def act(self, obs: Any, deterministic: bool = False,
-            log_std_offset: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    def act(self, obs: Any, deterministic: bool = False, log_std_offset: Any = None,
+            mean_push: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Actions for a batch of observations (N, obs_dim) → a (N, A) float32, log μ(a|s) (N,).
 
         Before `random_start_steps` (and unless deterministic) actions are uniform on
         [−1, 1]^A with log μ = −A·log 2. log_std_offset: None, or (N,) values Δ_i ≥ 0 added
         to row i's log σ for a wider behaviour noise (TrainConfig.explorers); log μ is then
-        that wider distribution's. Deterministic actions ignore it.
+        that wider distribution's. mean_push: None, or (N,) values η_i ≥ 0: row i's
+        pre-tanh mean moves by η_i along the unit ascent of the reward critics' mean,
+        u_i = m_i + η_i·ĝ_i with ĝ = ∇_u Q̄_R(s, tanh u)/‖·‖ at u = m (TrainConfig.
+        explorer_push); log μ is then that shifted distribution's. Deterministic actions
+        ignore both.
         """
         arr = np.asarray(obs)
         if arr.ndim != 2:
@@ -217,6 +221,11 @@ class SDAC:
             offset = self._array('log_std_offset', log_std_offset, (n,))
             if (offset < 0).any():
                 raise ValueError('log_std_offset must be >= 0 (a wider behaviour noise)')
+        push = None
+        if mean_push is not None:
+            push = self._array('mean_push', mean_push, (n,))
+            if (push < 0).any():
+                raise ValueError('mean_push must be >= 0 (a step along the reward ascent)')
         if not deterministic and self.total_steps < self.cfg.random_start_steps:
             a = torch.rand(n, self.act_dim, generator=self._gen) * 2.0 - 1.0
             logp = torch.full((n,), -self.act_dim * math.log(2.0))
@@ -225,6 +234,9 @@ class SDAC:
             obs_n = self.normalizer.normalize(torch.as_tensor(arr, dtype=torch.float32,
                                                               device=self.device))
             mean, log_std = self.actor.dist_params(obs_n)
+            if push is not None and not deterministic and (push > 0).any():
+                mean = mean + self._reward_ascent(obs_n, mean) * torch.as_tensor(
+                    push, dtype=mean.dtype, device=self.device)[:, None]
             if offset is not None and not deterministic:   # σ_b = σ·e^Δ per row
                 log_std = log_std + torch.as_tensor(offset, dtype=mean.dtype,
                                                     device=self.device)[:, None]
@@ -238,6 +250,17 @@ class SDAC:
             u_st = torch.atanh(a.clamp(-_ATANH_LIMIT, _ATANH_LIMIT))
             logp = squashed_log_prob(u_st, mean, log_std)
         return a.cpu().numpy().astype(np.float32), logp.cpu().numpy().astype(np.float32)
+
+    def _reward_ascent(self, obs_n: torch.Tensor, mean: torch.Tensor) -> torch.Tensor:
+        """ĝ (N, A): the unit ascent direction of the reward critics' mean over members and
+        atoms, ∇_u Q̄_R(s, tanh u) at u = mean, in the pre-tanh action space (0 where the
+        gradient is 0)."""
+        with torch.enable_grad():
+            u = mean.detach().clone().requires_grad_(True)
+            q = self.critics(obs_n, torch.tanh(u))[0].mean(dim=(0, 2))     # (N,)
+            (g,) = torch.autograd.grad(q.sum(), u)
+        norm = g.norm(dim=1, keepdim=True)
+        return torch.where(norm > 0, g / norm.clamp_min(1e-12), torch.zeros_like(g))
 
     # --- storing ------------------------------------------------------------------------------
     def observe(self, stream_ids: Any, obs: Any, action: Any, mu_logp: Any, reward: Any,

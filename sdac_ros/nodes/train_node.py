@@ -78,6 +78,8 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
                   'σ·e^explorer_log_std_offset (data collection only; 0 = off)',
                   (0, 4096)),
     'explorer_log_std_offset': ('local: Δ ≥ 0 added to the explorers\' log σ', (0.0, 10.0)),
+    'explorer_push': ("local: η ≥ 0: the explorers' mean moves by η along the reward critics' "
+                      'ascent (0 = off)', (0.0, 10.0)),
     'explorer_states': ("local: keep: the explorers' states enter the policy step too; drop: "
                         "the policy step uses the policy's own robots' states only",
                         ('keep', 'drop')),

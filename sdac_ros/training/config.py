@@ -109,6 +109,13 @@ class TrainConfig:
     command-curriculum gates. 0: off (every robot acts with the policy, the paper)."""
     explorer_log_std_offset: float = 1.0
     """Δ ≥ 0 of `explorers`: their log σ is the policy's plus Δ (1.0: σ × 2.7)."""
+    explorer_push: float = 0.0
+    """η ≥ 0 of `explorers`: their pre-tanh mean moves by η along the unit ascent of the
+    reward critics' mean, ∇_u Q̄_R(s, tanh u) (SDAC.act's mean_push; log μ is that shifted
+    distribution's). So the explorers act roughly as a policy stepped along the reward
+    critics would, and the critics see where that leads. Why: at Cassie's shipped gait the
+    reward ascent tips the robots more than a random push while those critics, trained on a
+    policy that rarely falls, do not foresee it (session 38). 0: off."""
     explorer_states: str = 'keep'
     """Whether the explorers' states enter the policy step ('keep' | 'drop'; no effect
     without explorers). The critics learn on every robot's transitions either way.
@@ -175,6 +182,14 @@ class TrainConfig:
                 or not (math.isfinite(delta) and delta >= 0.0):
             raise ValueError(f'explorer_log_std_offset must be finite and >= 0, got '
                              f'{self.explorer_log_std_offset!r}')
+        push = self.explorer_push
+        if isinstance(push, bool) or not isinstance(push, (int, float)) \
+                or not (math.isfinite(push) and push >= 0.0):
+            raise ValueError(f'explorer_push must be finite and >= 0, got '
+                             f'{self.explorer_push!r}')
+        if push > 0 and not self.explorers:
+            raise ValueError('explorer_push needs explorers > 0 (it moves the explorers\' '
+                             'mean)')
         if self.explorer_states not in ('keep', 'drop'):
             raise ValueError(f"explorer_states must be 'keep' or 'drop', got "
                              f"{self.explorer_states!r}")

@@ -69,8 +69,12 @@ def _explorer_lines(train_cfg: dict) -> list[str]:
     delta = float(train_cfg.get('explorer_log_std_offset', 1.0))
     states = ('; the policy step used the other robots\' states only'
               if train_cfg.get('explorer_states') == 'drop' else '')
+    push = float(train_cfg.get('explorer_push') or 0.0)
+    pushed = (f', their mean moved by {push:g} along the reward critics\' ascent'
+              if push > 0 else '')
     return [f'- explorers: {k} of {train_cfg.get("num_envs")} training robots acted with '
-            f'σ·e^{delta:g} (data collection only; the policy acts with its own σ{states})']
+            f'σ·e^{delta:g}{pushed} (data collection only; the policy acts with its own '
+            f'σ{states})']
 
 
 HELDOUT_SEEDS = (1, 2, 3)

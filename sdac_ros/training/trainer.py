@@ -186,9 +186,13 @@ class Trainer:
         #: per-robot Δ added to log σ when acting (TrainConfig.explorers): 0 for the
         #: policy's robots, explorer_log_std_offset for the fleet's last `explorers`
         self._explorer_offset = None
+        self._explorer_push = None     # per-robot η of TrainConfig.explorer_push
         if cfg.explorers:
             self._explorer_offset = np.zeros(cfg.num_envs)
             self._explorer_offset[-cfg.explorers:] = cfg.explorer_log_std_offset
+            if cfg.explorer_push > 0:
+                self._explorer_push = np.zeros(cfg.num_envs)
+                self._explorer_push[-cfg.explorers:] = cfg.explorer_push
         self.steps = 0              # environment steps collected (all envs / actors)
         self.updates = 0
         self.rounds = 0             # episode rounds completed (local collector)
@@ -422,8 +426,9 @@ class Trainer:
             rng = np.random.default_rng([self.cfg.seed, self.steps])
             a = rng.uniform(-1.0, 1.0, size=(obs.shape[0], self.env.act_dim))
             return a, np.full(obs.shape[0], -self.env.act_dim * math.log(2.0))
-        if self._explorer_offset is not None:   # the fleet's last robots: log σ + Δ
-            return self.agent.act(obs, log_std_offset=self._explorer_offset)
+        if self._explorer_offset is not None:   # the fleet's last robots: log σ + Δ (+ η·ĝ)
+            return self.agent.act(obs, log_std_offset=self._explorer_offset,
+                                  mean_push=self._explorer_push)
         return self.agent.act(obs)
 
     def iterate(self) -> Iterator[dict[str, Any]]:
