@@ -196,12 +196,10 @@ class TrainConfig:
         if self.explorers and self.collector != 'local':
             raise ValueError('explorers needs collector: local (the ROS actors act with the '
                              'policy)')
-        for name in ('step_check_robots', 'step_check_steps'):
+        for name, low in (('step_check_robots', 0), ('step_check_steps', 1)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0 \
-                    or (name == 'step_check_steps' and v < 1):
-                raise ValueError(f'{name} must be an integer >= '
-                                 f'{0 if name == "step_check_robots" else 1}, got {v!r}')
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise ValueError(f'{name} must be an integer >= {low}, got {v!r}')
         noise = self.step_check_noise
         if isinstance(noise, bool) or not isinstance(noise, (int, float)) \
                 or not (math.isfinite(noise) and noise >= 0.0):
