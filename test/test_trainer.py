@@ -822,29 +822,34 @@ def test_step_check_runs_both_policies_on_one_seeded_rollout_per_update(tmp_path
     t.close()
 
 
-def test_step_check_counts_falls_of_the_same_rollout_and_bad_settings_raise(tmp_path):
+def test_step_check_counts_falls_of_the_same_rollout_and_bad_settings_raise(tmp_path,
+                                                                           monkeypatch):
     """StepCheck: a seeded rollout gives the same count twice; a robot counts once it fell."""
     from sdac_ros.agent import SDAC, SDACConfig
     from sdac_ros.training.step_check import StepCheck
 
+    from sdac_ros.task import LocomotionEnv
+
     check = StepCheck('mini_cheetah', {'episode_length': 50}, robots=3, steps=30, noise=1.0)
-    agent = SDAC(check.env.obs_dim, check.env.act_dim, 3,
+    env = LocomotionEnv('mini_cheetah', num_envs=1)
+    obs_dim, act_dim = env.obs_dim, env.act_dim
+    env.close()
+    agent = SDAC(obs_dim, act_dim, 3,
                  SDACConfig(actor_hidden=(16, 16), critic_hidden=(16, 16), init_log_std=0.5,
                             random_start_steps=0, cost_limits=(0.025, 0.025, 0.4)))
     check.seed = 11
     first = check(agent)
     assert 0 <= first <= 3 and check(agent) == first and check.calls == 2
     falls = []
-    real_step = check.env.step
+    real_step = LocomotionEnv.step
 
-    def step(actions):              # robot 1 falls at the fifth step
-        res = real_step(actions)
+    def step(self, actions):        # robot 1 falls at the fifth step
+        res = real_step(self, actions)
         falls.append(1)
         res.info['fallen'][:] = [False, len(falls) == 5, False]
         return res
-    check.env.step = step
+    monkeypatch.setattr(LocomotionEnv, 'step', step)
     assert check(agent) == 1
-    check.close()
     for bad in (dict(step_check_robots=-1), dict(step_check_robots=1.5),
                 dict(step_check_steps=0), dict(step_check_robots=True)):
         with pytest.raises(ValueError, match=next(iter(bad))):

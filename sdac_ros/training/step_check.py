@@ -27,38 +27,31 @@ class StepCheck:
         and harness are turned off as in evaluation); robots ≥ 1; steps ≥ 1 control steps;
         noise ≥ 0: the actions are tanh(mean + noise·σ·z), z ~ N(0, I) from the seed (0: the
         deterministic policy, 1: the training noise)."""
-        from sdac_ros.task import LocomotionEnv, TaskConfig
-
         for name, v in (('robots', robots), ('steps', steps)):
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f'step check: {name} must be an integer >= 1, got {v!r}')
         if not np.isfinite(noise) or noise < 0:
             raise ValueError(f'step check: noise must be finite and >= 0, got {noise!r}')
+        self.robot, self.task, self.num_threads = robot, dict(task), num_threads
         self.robots, self.steps, self.noise = robots, steps, float(noise)
-        cfg = TaskConfig(**task).for_evaluation(episode_length=steps)
-        self.env = LocomotionEnv(robot=robot, num_envs=robots, config=cfg, seed=0,
-                                 num_threads=num_threads)
         self.seed = 0          # the training loop sets one per update
         self.calls = 0
 
     def __call__(self, agent) -> int:
-        """Robots fallen within `steps` steps of the agent's actor as it is now."""
-        env = self.env
+        """Robots fallen within `steps` steps of the agent's actor as it is now: the
+        evaluation's rollout (sdac_ros.training.evaluate) on this seed, with its noise."""
+        from sdac_ros.training import evaluate as ev
         gen = torch.Generator().manual_seed(int(self.seed))
-        obs = env.reset(seed=int(self.seed))
-        fallen = np.zeros(self.robots, dtype=bool)
-        with torch.no_grad():
-            for _ in range(self.steps):
+
+        def act(obs: np.ndarray) -> np.ndarray:
+            with torch.no_grad():
                 o = agent.normalizer.normalize(torch.as_tensor(obs, dtype=torch.float32,
                                                                device=agent.device))
                 mean, log_std = agent.actor.dist_params(o)
                 z = torch.randn(mean.shape, generator=gen).to(agent.device)
-                a = torch.tanh(mean + self.noise * torch.exp(log_std) * z)
-                res = env.step(a.cpu().numpy())
-                fallen |= res.info['fallen']
-                obs = res.obs
+                return torch.tanh(mean + self.noise * torch.exp(log_std) * z).cpu().numpy()
+        res = ev.evaluate(act, robot=self.robot, episodes=self.robots, steps=self.steps,
+                          seed=int(self.seed), task_overrides=self.task,
+                          num_threads=self.num_threads)
         self.calls += 1
-        return int(fallen.sum())
-
-    def close(self) -> None:
-        self.env.close()
+        return sum(row['fell'] for row in res.per_episode)

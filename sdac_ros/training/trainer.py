@@ -654,8 +654,6 @@ class Trainer:
     def close(self) -> None:
         if self.env is not None:
             self.env.close()
-        if self._step_check is not None:
-            self._step_check.close()
         if self._tb is not None:
             self._tb.close()
         if self._unlock is not None:
