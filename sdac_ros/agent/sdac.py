@@ -235,8 +235,10 @@ class SDAC:
                                                               device=self.device))
             mean, log_std = self.actor.dist_params(obs_n)
             if push is not None and not deterministic and (push > 0).any():
-                mean = mean + self._reward_ascent(obs_n, mean) * torch.as_tensor(
-                    push, dtype=mean.dtype, device=self.device)[:, None]
+                rows = torch.as_tensor(push > 0, device=self.device)   # the pushed rows only
+                eta = torch.as_tensor(push[push > 0], dtype=mean.dtype, device=self.device)
+                mean = mean.clone()
+                mean[rows] += eta[:, None] * self._reward_ascent(obs_n[rows], mean[rows])
             if offset is not None and not deterministic:   # σ_b = σ·e^Δ per row
                 log_std = log_std + torch.as_tensor(offset, dtype=mean.dtype,
                                                     device=self.device)[:, None]
