@@ -261,8 +261,7 @@ class SDAC:
             u = mean.detach().clone().requires_grad_(True)
             q = self.critics(obs_n, torch.tanh(u))[0].mean(dim=(0, 2))     # (N,)
             (g,) = torch.autograd.grad(q.sum(), u)
-        norm = g.norm(dim=1, keepdim=True)
-        return torch.where(norm > 0, g / norm.clamp_min(1e-12), torch.zeros_like(g))
+        return g / g.norm(dim=1, keepdim=True).clamp_min(1e-12)    # a zero g stays 0
 
     # --- storing ------------------------------------------------------------------------------
     def observe(self, stream_ids: Any, obs: Any, action: Any, mu_logp: Any, reward: Any,
