@@ -48,6 +48,9 @@ def _nodes(context):
                 'robot': robot, 'use_sim_time': True, 'collect': True, 'actor_id': i,
                 'seed': i, 'policy_path': policy_path, 'random_init': random_init,
                 'reset_service': 'sim_bridge_node/reset',
+                # lockstep: the simulator waits on this node, so a gap in /joint_states is a
+                # stall of the shared CPU (an update of train_node), not a dead robot
+                'watchdog_timeout': 2.0,
             }],
             remappings=[('/clock', 'clock')],
         ))

@@ -248,7 +248,10 @@ def test_collect_mode_publishes_consistent_transitions(spec):
                 seed=3)
         g.spawn('sdac_ros.nodes.policy_node', 'policy_node', random_init=True,
                 use_sim_time=True, collect=True, actor_id=5, chunk_length=10,
-                episode_length=25)
+                episode_length=25,
+                # a stall of a loaded CI machine must not cut a chunk short through the
+                # safe stand (tested in test_policy_node_safety): this test is the layout
+                watchdog_timeout=5.0)
         g.spin_until(lambda: len(tr) >= 8, 90.0, '8 transition chunks')
         rows = []
         for _, msg in tr[:8]:
