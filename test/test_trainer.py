@@ -914,3 +914,125 @@ def test_explorer_push_moves_the_explorers_mean_along_the_reward_ascent(tmp_path
             tiny(tmp_path, 10, explorers=1, explorer_push=bad)
     with pytest.raises(ValueError, match='explorer_push needs explorers'):
         tiny(tmp_path, 10, explorer_push=0.1)
+
+
+def _fake_eval(rms, fall):
+    from sdac_ros.training import evaluate as ev
+    return ev.EvalResult(episodes=2, steps=50, mean_return=-1.0, rms_vx=rms, rms_wz=0.1,
+                         cost_rates=[0.0, 0.0, 0.1], cost_limits=[0.025, 0.025, 0.4],
+                         cost_names=['tilt', 'com_height', 'contact_timing'], fall_rate=fall)
+
+
+def test_rollback_unsafe_puts_the_last_safe_actor_back(tmp_path, monkeypatch):
+    """rollback_unsafe: every evaluation runs on the confirm seeds too; a safe one keeps the
+    actor as the last safe one, one that falls on any seed gets that actor back (critics and
+    replay untouched); before any safe actor nothing happens."""
+    from sdac_ros.training import evaluate as ev
+    from sdac_ros.training import trainer as tr
+
+    plan = iter([                      # (seed, fall rate) per call, in order
+        (tr.EVAL_SEED, 0.1), (CONFIRM_SEED, 0.0),     # unsafe, no safe actor yet: kept
+        (tr.EVAL_SEED, 0.0), (CONFIRM_SEED, 0.0),     # safe: the last safe actor
+        (tr.EVAL_SEED, 0.0), (CONFIRM_SEED, 0.05),    # falls on the confirm seed: rollback
+        (tr.EVAL_SEED, 0.1), (CONFIRM_SEED, 0.0),     # falls on the evaluation seed: rollback
+    ])
+
+    def evaluate(act, robot, episodes, seed, task_overrides, num_threads):
+        want, fall = next(plan)
+        assert seed == want
+        return _fake_eval(0.9, fall)
+
+    monkeypatch.setattr(ev, 'evaluate', evaluate)
+    t = Trainer(tiny(tmp_path / 'r', 4 * 50 * 2, resume=False, eval_every=10**9,
+                     rollback_unsafe=True))
+    run(t)                                              # trained: updates have moved the actor
+    path = tmp_path / 'r' / tr.LAST_SAFE_POLICY
+
+    def perturb():
+        with torch.no_grad():
+            for p in t.agent.actor.parameters():
+                p.add_(0.01 * torch.randn_like(p))
+        return actor_params(t)
+
+    before = perturb()
+    t.steps = 100
+    d = t.run_evaluation()
+    assert d['rolled_back'] is False and 'rollback_steps' not in d and not path.exists()
+    assert torch.equal(actor_params(t), before)
+    t.steps = 200
+    d = t.run_evaluation()
+    safe = actor_params(t)
+    assert d['rolled_back'] is False and d['rollback_steps'] == 200 and path.is_file()
+    critics = torch.nn.utils.parameters_to_vector(t.agent.critics.parameters()).clone()
+    replay = len(t.agent.replay)
+    for steps in (300, 400):
+        moved = perturb()
+        assert not torch.equal(moved, safe)
+        t.steps = steps
+        d = t.run_evaluation()
+        assert d['rolled_back'] is True and d['rollback_steps'] == 200
+        assert torch.equal(actor_params(t), safe)
+    assert torch.equal(torch.nn.utils.parameters_to_vector(t.agent.critics.parameters()),
+                       critics)
+    assert len(t.agent.replay) == replay
+    with open(tmp_path / 'r' / 'eval.csv') as f:
+        rows = list(csv.DictReader(f))
+    assert [r['rolled_back'] for r in rows] == ['False', 'False', 'True', 'True']
+    assert [r['confirm_fall_rate'] for r in rows] == ['0.0', '0.0', '0.05', '0.0']
+    t.close()
+
+
+def test_rollback_unsafe_starts_from_the_init_policy_and_resumes_exactly(tmp_path,
+                                                                         monkeypatch):
+    """With init_policy the warm start's actor is the first safe one; a run with rollbacks
+    that is interrupted and resumed ends where the uninterrupted run ends."""
+    from sdac_ros.agent import Policy
+    from sdac_ros.training import evaluate as ev
+    from sdac_ros.training import trainer as tr
+
+    source = Trainer(tiny(tmp_path / 'src', 4 * 50, resume=False))
+    run(source)
+    pol_path = tmp_path / 'policy.safetensors'
+    pol_path.write_bytes(source.policy_bytes())
+    start = actor_params(source)
+
+    calls = []
+
+    def evaluate(act, robot, episodes, seed, task_overrides, num_threads):
+        calls.append(seed)
+        # deterministic verdicts: every second evaluation falls on the confirmation seed
+        fall = 0.1 if seed == CONFIRM_SEED and len(calls) % 4 == 0 else 0.0
+        return _fake_eval(0.9, fall)
+
+    monkeypatch.setattr(ev, 'evaluate', evaluate)
+    total = 4 * 50 * 6
+
+    def cfg(name, steps, resume):
+        return tiny(tmp_path / name, steps, resume=resume, eval_every=200,
+                    init_policy=str(pol_path), rollback_unsafe=True)
+
+    t = Trainer(cfg('a', 0, False))
+    last = Policy.from_file(tmp_path / 'a' / tr.LAST_SAFE_POLICY)
+    assert last.info['steps'] == 0
+    assert torch.equal(torch.nn.utils.parameters_to_vector(
+        [last.tensors()[f'actor.{k}'] for k in t.agent.actor.state_dict()]), start)
+    t.close()
+    calls.clear()
+    straight = Trainer(cfg('b', total, False))
+    rows = run(straight)
+    evals = [r['eval'] for r in rows if r['eval'] is not None]
+    assert [e['rolled_back'] for e in evals] == [False, True] * 3
+    calls.clear()
+    run(Trainer(cfg('c', total // 2, False)))      # the verdicts go on counting: the same
+    resumed = Trainer(cfg('c', total, True))
+    run(resumed)
+    assert resumed.steps == straight.steps
+    assert torch.equal(actor_params(resumed), actor_params(straight))
+
+
+def test_rollback_unsafe_settings_are_checked(tmp_path):
+    for bad in ('yes', 1, None):
+        with pytest.raises(ValueError, match='rollback_unsafe must be'):
+            tiny(tmp_path, 10, eval_every=100, rollback_unsafe=bad)
+    with pytest.raises(ValueError, match='rollback_unsafe needs eval_every'):
+        tiny(tmp_path, 10, rollback_unsafe=True)

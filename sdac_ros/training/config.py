@@ -140,6 +140,19 @@ class TrainConfig:
     step_check_noise: float = 0.0
     """Action noise of the step-check rollouts as a multiple of the policy's σ (0: the
     deterministic policy, as evaluated; 1: the training noise)."""
+    rollback_unsafe: bool = False
+    """Roll the actor back to the last safe one, outside the paper's method (False: off, the
+    paper). With it on, every periodic evaluation is also run on each of `confirm_seeds`;
+    an actor that keeps every limit without a fall on all of those seeds is the new last
+    safe actor (run_dir/last_safe_policy.safetensors, written atomically; at the start the
+    `init_policy`, if any), and one that falls or breaks a limit on any of them is replaced
+    by the last safe actor, normaliser included (as `init_policy` loads it, so the
+    normaliser then stays fixed). Critics, optimisers and replay are kept: the next branch
+    starts from the safe actor with critics that have seen where the unsafe one led. Logged
+    per evaluation as `rolled_back` (and `rollback_steps`, the safe actor's step count). No
+    effect before there is a safe actor. Why: Cassie's fragility builds up over ~50 policy
+    steps, each far below what a per-step test resolves (session 39), while an evaluation
+    every round sees it. Needs eval_every > 0."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False
@@ -204,6 +217,12 @@ class TrainConfig:
         if isinstance(noise, bool) or not isinstance(noise, (int, float)) \
                 or not (math.isfinite(noise) and noise >= 0.0):
             raise ValueError(f'step_check_noise must be finite and >= 0, got {noise!r}')
+        if not isinstance(self.rollback_unsafe, bool):
+            raise ValueError(f'rollback_unsafe must be true or false, got '
+                             f'{self.rollback_unsafe!r}')
+        if self.rollback_unsafe and not self.eval_every:
+            raise ValueError('rollback_unsafe needs eval_every > 0 (it acts on the periodic '
+                             'evaluations)')
         if self.collector not in ('local', 'topic'):
             raise ValueError(f"collector must be 'local' or 'topic', got {self.collector!r}")
         if self.device not in ('auto', 'cpu', 'cuda') and not self.device.startswith('cuda:'):

@@ -33,6 +33,7 @@ log = logging.getLogger('sdac_ros.training')
 
 CHECKPOINT = 'checkpoint.safetensors'
 BEST_CHECKPOINT = 'best_checkpoint.safetensors'   # the full checkpoint at the best policy
+LAST_SAFE_POLICY = 'last_safe_policy.safetensors'  # TrainConfig.rollback_unsafe's actor
 
 
 LOCK = '.lock'           # in the run folder: flock-ed by the trainer using the folder
@@ -260,6 +261,8 @@ class Trainer:
                               device=cfg.device)
             if cfg.init_policy:
                 self._init_policy(Path(cfg.init_policy))
+                if cfg.rollback_unsafe:          # the warm start's actor is the first safe one
+                    self._save_policy(self.run_dir / LAST_SAFE_POLICY)
         for start, cap in cfg.log_std_max_schedule.items():   # every cap is valid: fail now
             try:
                 self.agent.set_log_std_max(cap)
@@ -552,28 +555,52 @@ class Trainer:
         d.pop('per_episode', None)                 # keeps the checkpoint's history small
         d.update(steps=self.steps, time=round(self.elapsed, 1))
         self.history.append(d)
-        if res.safe and res.rms_vx < self.best_rms_vx():
+        checks = None
+        if (res.safe and res.rms_vx < self.best_rms_vx()) or self.cfg.rollback_unsafe:
             # A candidate for best_policy (what `sdac-ship --best` ships). Picking the
             # minimum of many noisy evaluations on one seed selects for luck, so it must
             # also keep every limit without a fall on every held-out seed of
             # `confirm_seeds`, and it is scored by the mean RMS over all of its seeds.
+            # rollback_unsafe judges every evaluation on those seeds too.
             checks = [self._evaluate(s) for s in self.cfg.confirm_seeds]
-            score = float(np.mean([res.rms_vx] + [c.rms_vx for c in checks]))
             d.update(confirm_rms_vx=float(np.mean([c.rms_vx for c in checks])),
                      confirm_limits_met=all(c.limits_met for c in checks),
                      confirm_fall_rate=max(c.fall_rate for c in checks))
+        if res.safe and res.rms_vx < self.best_rms_vx():
+            score = float(np.mean([res.rms_vx] + [c.rms_vx for c in checks]))
             if all(c.safe for c in checks) and score < self.best_rms_vx():
                 self._save_policy(self.run_dir / 'best_policy.safetensors')
                 d.update(saved_best=True, best_score=score)
                 self._best_checkpoint_due = self.cfg.keep_best_checkpoint
         if res.safe:
             d['kept_candidate'] = self._keep_candidate(res.rms_vx)
+        if self.cfg.rollback_unsafe:
+            d.update(self._rollback_if_unsafe(res.safe and all(c.safe for c in checks)))
         d['eval_seconds'] = time.perf_counter() - t0
         flat = {k: v for k, v in d.items() if not isinstance(v, list)}
         for name, rate in zip(res.cost_names, res.cost_rates):
             flat[f'cost_{name}'] = rate
         self.eval_log.write(flat)
         return d
+
+    def _rollback_if_unsafe(self, safe: bool) -> dict[str, Any]:
+        """TrainConfig.rollback_unsafe after an evaluation: a safe actor becomes the last
+        safe one; an unsafe one is replaced by it (actor and normaliser; critics, optimisers
+        and replay stay). Returns the evaluation's log fields."""
+        from sdac_ros.agent import Policy
+
+        path = self.run_dir / LAST_SAFE_POLICY
+        if safe:
+            self._save_policy(path)
+            return {'rolled_back': False, 'rollback_steps': self.steps}
+        if not path.is_file():                      # no safe actor yet: nothing to go back to
+            return {'rolled_back': False}
+        last = Policy.from_file(path)
+        self.agent.load_policy(last.tensors())
+        steps = int(last.info.get('steps', -1))
+        log.info('rollback_unsafe: the evaluation at %d steps fell or broke a limit; back to '
+                 'the actor of %d steps', self.steps, steps)
+        return {'rolled_back': True, 'rollback_steps': steps}
 
     def _save_policy(self, path: Path, **info: Any) -> None:
         """Export the current actor + normaliser as a policy file (atomic write)."""
