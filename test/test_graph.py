@@ -331,7 +331,9 @@ def test_shipped_policy_walks_in_the_graph(robot, vx, min_dx, min_z):
         g.start_probe()
         g.record('/diagnostics', DiagnosticArray)
         g.spawn('sim_bridge.node', 'sim_bridge_node', mode='lockstep', robot=robot)
-        g.spawn('sdac_ros.nodes.policy_node', 'policy_node', robot=robot, use_sim_time=True)
+        # watchdog: a stall of a loaded CI machine must not put the walk into the safe stand
+        g.spawn('sdac_ros.nodes.policy_node', 'policy_node', robot=robot, use_sim_time=True,
+                watchdog_timeout=5.0)
         odom = g.record('odom', Odometry, qos=1000)
         pub = g.node.create_publisher(Twist, 'cmd_vel', 10)
         cmd = Twist()
