@@ -109,6 +109,16 @@ def test_card_names_each_task_deviation():
     assert len(lines) == 2 and any('past a tilt of 6.0°' in l for l in lines)
 
 
+def test_card_names_the_training_safeguards():
+    from sdac_ros.training.ship import _safeguard_lines
+    assert _safeguard_lines({'step_check_robots': 0, 'rollback_unsafe': False}) == []
+    lines = _safeguard_lines({'step_check_robots': 48, 'step_check_steps': 250,
+                              'step_check_noise': 2.0, 'rollback_unsafe': True})
+    assert len(lines) == 2
+    assert '250-step MuJoCo rollout on 48 robots (noise 2 σ)' in lines[0]
+    assert 'last safe actor' in lines[1]
+
+
 def test_ship_a_kept_policy_file_of_the_run(run_dir, tmp_path):
     """`--policy-file`: ship an exported policy (e.g. a kept best_policy copy), not the
     run's current actor; the run's checkpoint still supplies the card's facts."""

@@ -77,6 +77,22 @@ def _explorer_lines(train_cfg: dict) -> list[str]:
             f'σ{states})']
 
 
+def _safeguard_lines(train_cfg: dict) -> list[str]:
+    """Card lines for the training safeguards outside the paper's method
+    (TrainConfig.step_check_robots, TrainConfig.rollback_unsafe)."""
+    lines = []
+    n = int(train_cfg.get('step_check_robots') or 0)
+    if n:
+        lines.append(f'- step check (outside the paper): each policy step was taken only if a '
+                     f'{train_cfg.get("step_check_steps", 250)}-step MuJoCo rollout on {n} '
+                     f'robots (noise {float(train_cfg.get("step_check_noise") or 0.0):g} σ) '
+                     'let no more of them fall than the old policy')
+    if train_cfg.get('rollback_unsafe'):
+        lines.append('- rollback (outside the paper): an evaluation that fell or broke a limit '
+                     'on its seed or a confirm seed put the last safe actor back')
+    return lines
+
+
 HELDOUT_SEEDS = (1, 2, 3)
 
 
@@ -174,6 +190,7 @@ def ship(run_dir: Path, out_dir: Path, episodes: int = 20, seed: int = 12345,
             f'- preset: `{info["preset"]}`, overrides: `{json.dumps(info["sdac_overrides"])}`',
             *_schedule_lines(train_cfg.get('log_std_max_schedule') or {}),
             *_explorer_lines(train_cfg),
+            *_safeguard_lines(train_cfg),
             f'- task settings: `{json.dumps(info["task"])}`',
             *_task_lines(info['task']),
             f'- training: {info["steps"]:,d} env steps, '
