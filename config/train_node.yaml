@@ -34,7 +34,7 @@
     step_check_robots: 0         # MuJoCo rollout test of each policy step on N robots (0 = off)
     step_check_steps: 250        # control steps of each step-check rollout
     step_check_noise: 0.0        # step-check action noise, multiple of the policy's σ
-    rollback_unsafe: false       # an unsafe evaluation puts the last safe actor back
+    rollback_unsafe: false       # local: an unsafe evaluation puts the last safe actor back
     collector: local             # local (in-process fleet) | topic (/sdac/transitions)
     tensorboard: false           # also TensorBoard scalars in run_dir/tb
     # --- the node ---

@@ -1036,3 +1036,5 @@ def test_rollback_unsafe_settings_are_checked(tmp_path):
             tiny(tmp_path, 10, eval_every=100, rollback_unsafe=bad)
     with pytest.raises(ValueError, match='rollback_unsafe needs eval_every'):
         tiny(tmp_path, 10, rollback_unsafe=True)
+    with pytest.raises(ValueError, match='rollback_unsafe needs collector: local'):
+        tiny(tmp_path, 10, eval_every=100, rollback_unsafe=True, collector='topic')

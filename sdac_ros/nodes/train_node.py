@@ -89,7 +89,7 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
     'step_check_steps': ('control steps of each step-check rollout', (1, 100000)),
     'step_check_noise': ("step-check action noise as a multiple of the policy's σ (0 = "
                          'deterministic)', (0.0, 10.0)),
-    'rollback_unsafe': ('an evaluation that falls or breaks a limit on the evaluation or a '
+    'rollback_unsafe': ('local: an evaluation that falls or breaks a limit on the evaluation or a '
                         'confirm seed puts the last safe actor back (false = off)', None),
     'collector': ('local: in-process fleet; topic: transitions from /sdac/transitions',
                   ('local', 'topic')),

@@ -152,7 +152,8 @@ class TrainConfig:
     per evaluation as `rolled_back` (and `rollback_steps`, the safe actor's step count). No
     effect before there is a safe actor. Why: Cassie's fragility builds up over ~50 policy
     steps, each far below what a per-step test resolves (session 39), while an evaluation
-    every round sees it. Needs eval_every > 0."""
+    every round sees it. Needs eval_every > 0 and the local collector (the topic collector
+    runs no evaluations)."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False
@@ -223,6 +224,9 @@ class TrainConfig:
         if self.rollback_unsafe and not self.eval_every:
             raise ValueError('rollback_unsafe needs eval_every > 0 (it acts on the periodic '
                              'evaluations)')
+        if self.rollback_unsafe and self.collector != 'local':
+            raise ValueError('rollback_unsafe needs collector: local (the topic collector runs '
+                             'no evaluations)')
         if self.collector not in ('local', 'topic'):
             raise ValueError(f"collector must be 'local' or 'topic', got {self.collector!r}")
         if self.device not in ('auto', 'cpu', 'cuda') and not self.device.startswith('cuda:'):
