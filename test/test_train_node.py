@@ -58,8 +58,14 @@ def test_parameters_cover_train_config_and_yaml_files():
         assert f.name in defaults, f'TrainConfig.{f.name} has no train_node parameter'
         if f.name in ('sdac', 'task', 'log_std_max_schedule'):
             assert yaml.safe_load(defaults[f.name]) == getattr(base, f.name)
-        elif f.name not in ('run_dir', 'init_from', 'init_policy'):
+        elif f.name not in ('run_dir', 'init_from', 'init_policy', 'rollback_margin'):
             assert defaults[f.name] == getattr(base, f.name), f.name
+    assert defaults['rollback_margin'] < 0 and base.rollback_margin is None   # < 0 = None
+    assert train_node.train_config_from_params({'rollback_margin': -1.0}).rollback_margin \
+        is None
+    assert train_node.train_config_from_params(
+        {'rollback_margin': 0.02, 'rollback_unsafe': True, 'eval_every': 8000}
+    ).rollback_margin == 0.02
     assert defaults['init_from'] == '' and base.init_from is None      # '' = None
     assert defaults['init_policy'] == '' and base.init_policy is None
     for name, declared in (('train_node', defaults),

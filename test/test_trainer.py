@@ -1038,3 +1038,43 @@ def test_rollback_unsafe_settings_are_checked(tmp_path):
         tiny(tmp_path, 10, rollback_unsafe=True)
     with pytest.raises(ValueError, match='rollback_unsafe needs collector: local'):
         tiny(tmp_path, 10, eval_every=100, rollback_unsafe=True, collector='topic')
+
+
+def test_rollback_margin_keeps_the_actor_near_the_best_kept_one(tmp_path, monkeypatch):
+    """rollback_margin m: a safe actor whose mean RMS over the seeds is more than m above the
+    best kept one rolls back too; one within m is kept (and the best stays the reference)."""
+    from sdac_ros.training import evaluate as ev
+
+    plan = [0.50, 0.56, 0.54, 0.45, 0.48, 0.52]           # the mean over both seeds
+    want = [True, False, True, True, True, False]          # kept: ≤ best + 0.05
+    scores = iter(plan)
+
+    def evaluate(act, robot, episodes, seed, task_overrides, num_threads):
+        if seed == CONFIRM_SEED:
+            return _fake_eval(evaluate.score, 0.0)
+        evaluate.score = next(scores)
+        return _fake_eval(evaluate.score, 0.0)
+
+    monkeypatch.setattr(ev, 'evaluate', evaluate)
+    t = Trainer(tiny(tmp_path / 'm', 0, resume=False, eval_every=10**9, rollback_unsafe=True,
+                     rollback_margin=0.05))
+    kept, params = [], []
+    for i, keep in enumerate(want):
+        with torch.no_grad():
+            for p in t.agent.actor.parameters():
+                p.add_(0.01 * torch.randn_like(p))
+        moved = actor_params(t)
+        t.steps = 100 * (i + 1)
+        d = t.run_evaluation()
+        kept.append(d['rollback_kept'])
+        assert d['rolled_back'] is (not keep)
+        assert d['rollback_score'] == pytest.approx(plan[i])
+        assert torch.equal(actor_params(t), moved if keep else params[-1])
+        params.append(actor_params(t))
+    assert kept == want
+    t.close()
+    for bad in (-0.1, float('nan'), 'x', True):
+        with pytest.raises(ValueError, match='rollback_margin must be'):
+            tiny(tmp_path, 10, eval_every=100, rollback_unsafe=True, rollback_margin=bad)
+    with pytest.raises(ValueError, match='rollback_margin needs rollback_unsafe'):
+        tiny(tmp_path, 10, eval_every=100, rollback_margin=0.1)

@@ -91,6 +91,8 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
                          'deterministic)', (0.0, 10.0)),
     'rollback_unsafe': ('local: an evaluation that falls or breaks a limit on the evaluation or a '
                         'confirm seed puts the last safe actor back (false = off)', None),
+    'rollback_margin': ('local: m/s; a safe actor scoring more than this above the best kept '
+                        'one rolls back too (< 0 = off: only unsafe ones)', (-1.0, 100.0)),
     'collector': ('local: in-process fleet; topic: transitions from /sdac/transitions',
                   ('local', 'topic')),
     'tensorboard': ('also write TensorBoard scalars to run_dir/tb (if torch.utils.tensorboard '
@@ -131,6 +133,7 @@ def parameter_defaults() -> dict[str, Any]:
     out['run_dir'] = ''
     out['init_from'] = ''                       # ROS parameters have no None
     out['init_policy'] = ''
+    out['rollback_margin'] = -1.0               # < 0 = None (off)
     out.update({name: default for name, (default, _, _) in NODE_PARAMETERS.items()})
     return out
 
@@ -190,6 +193,9 @@ def train_config_from_params(values: Mapping[str, Any]):
     for name in ('init_from', 'init_policy'):   # '' = None
         if name in kwargs:
             kwargs[name] = str(kwargs[name]) or None
+    margin = kwargs.get('rollback_margin')
+    if isinstance(margin, (int, float)) and not isinstance(margin, bool) and margin < 0:
+        kwargs['rollback_margin'] = None         # < 0 = off (ROS parameters have no None)
     if not kwargs.get('run_dir'):
         # runs/<robot name>: the file stem when the robot is given as a YAML path
         robot = str(kwargs.get('robot', TrainConfig().robot))

@@ -154,6 +154,12 @@ class TrainConfig:
     steps, each far below what a per-step test resolves (session 39), while an evaluation
     every round sees it. Needs eval_every > 0 and the local collector (the topic collector
     runs no evaluations)."""
+    rollback_margin: float | None = None
+    """m ≥ 0 of `rollback_unsafe`, m/s: a safe actor whose score (the mean RMS v_x over the
+    evaluation seed and `confirm_seeds`) is more than m above the lowest score of the run's
+    kept actors is rolled back too, so the actor stays within m of the best it has been
+    (the first kept actor sets the reference; with `init_policy` that is the evaluation at
+    the end of the critic warm-up). None: only unsafe actors roll back."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False
@@ -224,6 +230,12 @@ class TrainConfig:
         if self.rollback_unsafe and not self.eval_every:
             raise ValueError('rollback_unsafe needs eval_every > 0 (it acts on the periodic '
                              'evaluations)')
+        m = self.rollback_margin
+        if m is not None and (isinstance(m, bool) or not isinstance(m, (int, float))
+                              or not (math.isfinite(m) and m >= 0.0)):
+            raise ValueError(f'rollback_margin must be None or finite and >= 0, got {m!r}')
+        if m is not None and not self.rollback_unsafe:
+            raise ValueError('rollback_margin needs rollback_unsafe: true')
         if self.rollback_unsafe and self.collector != 'local':
             raise ValueError('rollback_unsafe needs collector: local (the topic collector runs '
                              'no evaluations)')

@@ -575,7 +575,8 @@ class Trainer:
         if res.safe:
             d['kept_candidate'] = self._keep_candidate(res.rms_vx)
         if self.cfg.rollback_unsafe:
-            d.update(self._rollback_if_unsafe(res.safe and all(c.safe for c in checks)))
+            d.update(self._rollback(res.safe and all(c.safe for c in checks),
+                                    float(np.mean([res.rms_vx] + [c.rms_vx for c in checks]))))
         d['eval_seconds'] = time.perf_counter() - t0
         flat = {k: v for k, v in d.items() if not isinstance(v, list)}
         for name, rate in zip(res.cost_names, res.cost_rates):
@@ -583,24 +584,32 @@ class Trainer:
         self.eval_log.write(flat)
         return d
 
-    def _rollback_if_unsafe(self, safe: bool) -> dict[str, Any]:
-        """TrainConfig.rollback_unsafe after an evaluation: a safe actor becomes the last
-        safe one; an unsafe one is replaced by it (actor and normaliser; critics, optimisers
-        and replay stay). Returns the evaluation's log fields."""
+    def _rollback(self, safe: bool, score: float) -> dict[str, Any]:
+        """TrainConfig.rollback_unsafe after an evaluation with verdict `safe` (every seed)
+        and `score` (mean RMS v_x over the seeds): a kept actor becomes the last safe one;
+        any other is replaced by it (actor and normaliser; critics, optimisers and replay
+        stay). Kept = safe and, with `rollback_margin` m, score ≤ the lowest score of the
+        run's kept actors + m. Returns the evaluation's log fields."""
         from sdac_ros.agent import Policy
 
         path = self.run_dir / LAST_SAFE_POLICY
-        if safe:
+        margin = self.cfg.rollback_margin
+        ref = min((h['rollback_score'] for h in self.history if h.get('rollback_kept')),
+                  default=math.inf)
+        fields: dict[str, Any] = {'rollback_score': score}
+        if safe and (margin is None or score <= ref + margin):
             self._save_policy(path)
-            return {'rolled_back': False, 'rollback_steps': self.steps}
+            return {**fields, 'rollback_kept': True, 'rolled_back': False,
+                    'rollback_steps': self.steps}
         if not path.is_file():                      # no safe actor yet: nothing to go back to
-            return {'rolled_back': False}
+            return {**fields, 'rollback_kept': False, 'rolled_back': False}
         last = Policy.from_file(path)
         self.agent.load_policy(last.tensors())
         steps = int(last.info.get('steps', -1))
-        log.info('rollback_unsafe: the evaluation at %d steps fell or broke a limit; back to '
-                 'the actor of %d steps', self.steps, steps)
-        return {'rolled_back': True, 'rollback_steps': steps}
+        log.info('rollback_unsafe: the evaluation at %d steps %s; back to the actor of %d '
+                 'steps', self.steps, 'was slower than the margin allows' if safe else
+                 'fell or broke a limit', steps)
+        return {**fields, 'rollback_kept': False, 'rolled_back': True, 'rollback_steps': steps}
 
     def _save_policy(self, path: Path, **info: Any) -> None:
         """Export the current actor + normaliser as a policy file (atomic write)."""
