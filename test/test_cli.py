@@ -116,7 +116,9 @@ def test_card_names_the_training_safeguards():
                               'step_check_noise': 2.0, 'rollback_unsafe': True})
     assert len(lines) == 2
     assert '250-step MuJoCo rollout on 48 robots (noise 2 σ)' in lines[0]
-    assert 'last safe actor' in lines[1]
+    assert 'last safe actor' in lines[1] and 'm/s' not in lines[1]
+    lines = _safeguard_lines({'rollback_unsafe': True, 'rollback_margin': 0.01})
+    assert len(lines) == 1 and 'more than 0.01 m/s above the best kept actor' in lines[0]
 
 
 def test_ship_a_kept_policy_file_of_the_run(run_dir, tmp_path):

@@ -88,8 +88,11 @@ def _safeguard_lines(train_cfg: dict) -> list[str]:
                      f'robots (noise {float(train_cfg.get("step_check_noise") or 0.0):g} σ) '
                      'let no more of them fall than the old policy')
     if train_cfg.get('rollback_unsafe'):
+        m = train_cfg.get('rollback_margin')
+        slower = (f', or scored more than {float(m):g} m/s above the best kept actor'
+                  if m is not None else '')
         lines.append('- rollback (outside the paper): an evaluation that fell or broke a limit '
-                     'on its seed or a confirm seed put the last safe actor back')
+                     f'on its seed or a confirm seed{slower} put the last safe actor back')
     return lines
 
 
