@@ -1073,6 +1073,15 @@ def test_rollback_margin_keeps_the_actor_near_the_best_kept_one(tmp_path, monkey
         params.append(actor_params(t))
     assert kept == want
     t.close()
+    # kept scores on other seeds (a resume that names other confirm_seeds) are no reference
+    t = Trainer(tiny(tmp_path / 'm2', 0, resume=False, eval_every=10**9, rollback_unsafe=True,
+                     rollback_margin=0.05, confirm_seeds=[CONFIRM_SEED]))
+    t.history.append({'rollback_kept': True, 'rollback_score': 0.1,
+                      'rollback_seeds': [12345, 7, 8]})
+    scores = iter([0.50])
+    assert t.run_evaluation()['rollback_kept'] is True
+    assert t.history[-1]['rollback_seeds'] == [12345, CONFIRM_SEED]
+    t.close()
     for bad in (-0.1, float('nan'), 'x', True):
         with pytest.raises(ValueError, match='rollback_margin must be'):
             tiny(tmp_path, 10, eval_every=100, rollback_unsafe=True, rollback_margin=bad)

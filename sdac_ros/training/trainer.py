@@ -589,14 +589,16 @@ class Trainer:
         and `score` (mean RMS v_x over the seeds): a kept actor becomes the last safe one;
         any other is replaced by it (actor and normaliser; critics, optimisers and replay
         stay). Kept = safe and, with `rollback_margin` m, score ≤ the lowest score of the
-        run's kept actors + m. Returns the evaluation's log fields."""
+        run's kept actors on the same seeds + m. Returns the evaluation's log fields."""
         from sdac_ros.agent import Policy
 
         path = self.run_dir / LAST_SAFE_POLICY
         margin = self.cfg.rollback_margin
-        ref = min((h['rollback_score'] for h in self.history if h.get('rollback_kept')),
-                  default=math.inf)
-        fields: dict[str, Any] = {'rollback_score': score}
+        # scores compare only over the same seeds (a resumed or branched run may name others)
+        seeds = [EVAL_SEED, *self.cfg.confirm_seeds]
+        ref = min((h['rollback_score'] for h in self.history if h.get('rollback_kept')
+                   and h.get('rollback_seeds', seeds) == seeds), default=math.inf)
+        fields: dict[str, Any] = {'rollback_score': score, 'rollback_seeds': seeds}
         if safe and (margin is None or score <= ref + margin):
             self._save_policy(path)
             return {**fields, 'rollback_kept': True, 'rolled_back': False,
