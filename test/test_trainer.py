@@ -984,8 +984,8 @@ def test_rollback_unsafe_puts_the_last_safe_actor_back(tmp_path, monkeypatch):
 
 def test_rollback_unsafe_starts_from_the_init_policy_and_resumes_exactly(tmp_path,
                                                                          monkeypatch):
-    """With init_policy the warm start's actor is the first safe one; a run with rollbacks
-    that is interrupted and resumed ends where the uninterrupted run ends."""
+    """With init_policy (or init_from) the warm start's actor is the first safe one; a run
+    with rollbacks that is interrupted and resumed ends where the uninterrupted run ends."""
     from sdac_ros.agent import Policy
     from sdac_ros.training import evaluate as ev
     from sdac_ros.training import trainer as tr
@@ -1016,6 +1016,13 @@ def test_rollback_unsafe_starts_from_the_init_policy_and_resumes_exactly(tmp_pat
     assert last.info['steps'] == 0
     assert torch.equal(torch.nn.utils.parameters_to_vector(
         [last.tensors()[f'actor.{k}'] for k in t.agent.actor.state_dict()]), start)
+    t.close()
+    # a branch of another run's checkpoint starts from that actor as its first safe one
+    t = Trainer(tiny(tmp_path / 'branch', 0, resume=False, eval_every=200,
+                     init_from=str(tmp_path / 'src'), rollback_unsafe=True))
+    branch = Policy.from_file(tmp_path / 'branch' / tr.LAST_SAFE_POLICY)
+    assert torch.equal(torch.nn.utils.parameters_to_vector(
+        [branch.tensors()[f'actor.{k}'] for k in t.agent.actor.state_dict()]), start)
     t.close()
     calls.clear()
     straight = Trainer(cfg('b', total, False))

@@ -145,7 +145,7 @@ class TrainConfig:
     paper). With it on, every periodic evaluation is also run on each of `confirm_seeds`;
     an actor that keeps every limit without a fall on all of those seeds is the new last
     safe actor (run_dir/last_safe_policy.safetensors, written atomically; at the start the
-    `init_policy`, if any), and one that falls or breaks a limit on any of them is replaced
+    actor of `init_policy` or `init_from`, if any), and one that falls or breaks a limit on any of them is replaced
     by the last safe actor, normaliser included (as `init_policy` loads it, so the
     normaliser then stays fixed). Critics, optimisers and replay are kept: the next branch
     starts from the safe actor with critics that have seen where the unsafe one led. Logged

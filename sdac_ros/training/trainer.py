@@ -250,6 +250,8 @@ class Trainer:
             self.sdac_cfg = self.agent.cfg
         elif cfg.init_from:
             self._init_from(Path(cfg.init_from), obs_dim, act_dim, num_costs, streams)
+            if cfg.rollback_unsafe:              # the branch's starting actor is the first safe one
+                self._save_policy(self.run_dir / LAST_SAFE_POLICY)
         else:
             if cfg.init_policy and self.sdac_cfg.random_start_steps:
                 # a trained actor acts from the first step: uniform random actions would only
