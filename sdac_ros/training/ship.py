@@ -89,7 +89,7 @@ def _safeguard_lines(train_cfg: dict) -> list[str]:
                      'let no more of them fall than the old policy')
     if train_cfg.get('rollback_unsafe'):
         m = train_cfg.get('rollback_margin')
-        slower = (f', or scored more than {float(m):g} m/s above the best kept actor'
+        slower = (f', or scored more than {float(m):g} m/s above the best kept actor,'
                   if m is not None else '')
         lines.append('- rollback (outside the paper): an evaluation that fell or broke a limit '
                      f'on its seed or a confirm seed{slower} put the last safe actor back')
