@@ -238,7 +238,8 @@ class Trainer:
         for stale in self.run_dir.glob('.*.tmp'):      # left by a save that was killed
             stale.unlink(missing_ok=True)
         ckpt = self.run_dir / CHECKPOINT
-        if cfg.resume and ckpt.is_file():
+        resumed = cfg.resume and ckpt.is_file()
+        if resumed:
             self.agent = SDAC.load(ckpt, device=cfg.device)
             _, meta = checkpoint.load_file(ckpt)
             if 'trainer' not in meta:
@@ -250,8 +251,6 @@ class Trainer:
             self.sdac_cfg = self.agent.cfg
         elif cfg.init_from:
             self._init_from(Path(cfg.init_from), obs_dim, act_dim, num_costs, streams)
-            if cfg.rollback_unsafe:              # the branch's starting actor is the first safe one
-                self._save_policy(self.run_dir / LAST_SAFE_POLICY)
         else:
             if cfg.init_policy and self.sdac_cfg.random_start_steps:
                 # a trained actor acts from the first step: uniform random actions would only
@@ -263,8 +262,8 @@ class Trainer:
                               device=cfg.device)
             if cfg.init_policy:
                 self._init_policy(Path(cfg.init_policy))
-                if cfg.rollback_unsafe:          # the warm start's actor is the first safe one
-                    self._save_policy(self.run_dir / LAST_SAFE_POLICY)
+        if cfg.rollback_unsafe and not resumed and (cfg.init_from or cfg.init_policy):
+            self._save_policy(self.run_dir / LAST_SAFE_POLICY)   # the warm start's actor
         for start, cap in cfg.log_std_max_schedule.items():   # every cap is valid: fail now
             try:
                 self.agent.set_log_std_max(cap)
@@ -557,7 +556,7 @@ class Trainer:
         d.pop('per_episode', None)                 # keeps the checkpoint's history small
         d.update(steps=self.steps, time=round(self.elapsed, 1))
         self.history.append(d)
-        checks = None
+        checks, score = None, None
         if (res.safe and res.rms_vx < self.best_rms_vx()) or self.cfg.rollback_unsafe:
             # A candidate for best_policy (what `sdac-ship --best` ships). Picking the
             # minimum of many noisy evaluations on one seed selects for luck, so it must
@@ -565,11 +564,11 @@ class Trainer:
             # `confirm_seeds`, and it is scored by the mean RMS over all of its seeds.
             # rollback_unsafe judges every evaluation on those seeds too.
             checks = [self._evaluate(s) for s in self.cfg.confirm_seeds]
+            score = float(np.mean([res.rms_vx] + [c.rms_vx for c in checks]))
             d.update(confirm_rms_vx=float(np.mean([c.rms_vx for c in checks])),
                      confirm_limits_met=all(c.limits_met for c in checks),
                      confirm_fall_rate=max(c.fall_rate for c in checks))
         if res.safe and res.rms_vx < self.best_rms_vx():
-            score = float(np.mean([res.rms_vx] + [c.rms_vx for c in checks]))
             if all(c.safe for c in checks) and score < self.best_rms_vx():
                 self._save_policy(self.run_dir / 'best_policy.safetensors')
                 d.update(saved_best=True, best_score=score)
@@ -577,8 +576,7 @@ class Trainer:
         if res.safe:
             d['kept_candidate'] = self._keep_candidate(res.rms_vx)
         if self.cfg.rollback_unsafe:
-            d.update(self._rollback(res.safe and all(c.safe for c in checks),
-                                    float(np.mean([res.rms_vx] + [c.rms_vx for c in checks]))))
+            d.update(self._rollback(res.safe and all(c.safe for c in checks), score))
         d['eval_seconds'] = time.perf_counter() - t0
         flat = {k: v for k, v in d.items() if not isinstance(v, list)}
         for name, rate in zip(res.cost_names, res.cost_rates):
