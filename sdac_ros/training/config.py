@@ -145,12 +145,13 @@ class TrainConfig:
     paper). With it on, every periodic evaluation is also run on each of `confirm_seeds`;
     an actor that keeps every limit without a fall on all of those seeds is the new last
     safe actor (run_dir/last_safe_policy.safetensors, written atomically; at the start the
-    actor of `init_policy` or `init_from`, if any), and one that falls or breaks a limit on any of them is replaced
-    by the last safe actor, normaliser included (as `init_policy` loads it, so the
-    normaliser then stays fixed). Critics, optimisers and replay are kept: the next branch
-    starts from the safe actor with critics that have seen where the unsafe one led. Logged
-    per evaluation as `rolled_back` (and `rollback_steps`, the safe actor's step count). No
-    effect before there is a safe actor. Why: Cassie's fragility builds up over ~50 policy
+    actor of `init_policy` or `init_from`, if any), and one that falls or breaks a limit on
+    any of them is replaced by the last safe actor, normaliser included (as `init_policy`
+    loads it, so the normaliser then stays fixed). Critics, optimisers and replay are kept:
+    the next branch starts from the safe actor with critics that have seen where the unsafe
+    one led. Logged per evaluation as `rolled_back`, `rollback_kept`, `rollback_score` and
+    `rollback_steps` (the step count of the actor in use after it). No effect before there
+    is a safe actor. Why: Cassie's fragility builds up over ~50 policy
     steps, each far below what a per-step test resolves (session 39), while an evaluation
     every round sees it. Needs eval_every > 0 and the local collector (the topic collector
     runs no evaluations)."""

@@ -557,7 +557,8 @@ class Trainer:
         d.update(steps=self.steps, time=round(self.elapsed, 1))
         self.history.append(d)
         checks, score = None, None
-        if (res.safe and res.rms_vx < self.best_rms_vx()) or self.cfg.rollback_unsafe:
+        candidate = res.safe and res.rms_vx < self.best_rms_vx()
+        if candidate or self.cfg.rollback_unsafe:
             # A candidate for best_policy (what `sdac-ship --best` ships). Picking the
             # minimum of many noisy evaluations on one seed selects for luck, so it must
             # also keep every limit without a fall on every held-out seed of
@@ -568,11 +569,10 @@ class Trainer:
             d.update(confirm_rms_vx=float(np.mean([c.rms_vx for c in checks])),
                      confirm_limits_met=all(c.limits_met for c in checks),
                      confirm_fall_rate=max(c.fall_rate for c in checks))
-        if res.safe and res.rms_vx < self.best_rms_vx():
-            if all(c.safe for c in checks) and score < self.best_rms_vx():
-                self._save_policy(self.run_dir / 'best_policy.safetensors')
-                d.update(saved_best=True, best_score=score)
-                self._best_checkpoint_due = self.cfg.keep_best_checkpoint
+        if candidate and all(c.safe for c in checks) and score < self.best_rms_vx():
+            self._save_policy(self.run_dir / 'best_policy.safetensors')
+            d.update(saved_best=True, best_score=score)
+            self._best_checkpoint_due = self.cfg.keep_best_checkpoint
         if res.safe:
             d['kept_candidate'] = self._keep_candidate(res.rms_vx)
         if self.cfg.rollback_unsafe:
