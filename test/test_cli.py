@@ -119,6 +119,8 @@ def test_card_names_the_training_safeguards():
     assert 'last safe actor' in lines[1] and 'm/s' not in lines[1]
     lines = _safeguard_lines({'rollback_unsafe': True, 'rollback_margin': 0.01})
     assert len(lines) == 1 and 'more than 0.01 m/s above the best kept actor' in lines[0]
+    lines = _safeguard_lines({'rollback_unsafe': True, 'rollback_backtrack': 3})
+    assert len(lines) == 1 and 'the first of 3 points 1/2, 1/4' in lines[0]
 
 
 def test_ship_a_kept_policy_file_of_the_run(run_dir, tmp_path):

@@ -982,6 +982,90 @@ def test_rollback_unsafe_puts_the_last_safe_actor_back(tmp_path, monkeypatch):
     t.close()
 
 
+def test_rollback_backtrack_keeps_the_first_safe_point_toward_the_last_safe_actor(
+        tmp_path, monkeypatch):
+    """rollback_backtrack n: an unsafe actor θ is not thrown away at once; θ_s + β(θ − θ_s)
+    for β = 1/2, 1/4, … is evaluated on every seed, and the first safe one within the margin
+    becomes the actor, the last safe one, a best-policy and a candidate; if none is, θ_s
+    comes back."""
+    from sdac_ros.agent import Policy
+    from sdac_ros.training import evaluate as ev
+    from sdac_ros.training import trainer as tr
+
+    ref = {}
+
+    def distance():          # ‖θ − θ_s‖ / ‖Δ‖ of the actor being evaluated
+        return float((actor_params(t) - ref['safe']).norm() / ref['delta'].norm())
+
+    def evaluate(act, robot, episodes, seed, task_overrides, num_threads):
+        if 'safe' not in ref:
+            return _fake_eval(0.5, 0.0)
+        d = distance()
+        evaluate.calls.append((seed, round(d, 3)))
+        return _fake_eval(ref['rms'](d), 0.1 if d > ref['falls_past'] else 0.0)
+
+    evaluate.calls = []
+    monkeypatch.setattr(ev, 'evaluate', evaluate)
+
+    def trainer(name, **kw):
+        t = Trainer(tiny(tmp_path / name, 0, resume=False, eval_every=10**9,
+                         rollback_unsafe=True, rollback_backtrack=3, **kw))
+        ref.pop('safe', None)
+        t.steps = 100
+        assert t.run_evaluation()['rollback_kept'] is True       # θ_s, score 0.5
+        ref['safe'] = actor_params(t)
+        torch.manual_seed(0)
+        with torch.no_grad():
+            for p in t.agent.actor.parameters():
+                p.add_(0.01 * torch.randn_like(p))
+        ref['delta'] = actor_params(t) - ref['safe']
+        t.steps = 200
+        return t
+
+    # falls beyond 0.3 of the way; the further, the faster: β = 1/4 is kept
+    ref.update(rms=lambda d: 0.5 - 0.1 * d, falls_past=0.3)
+    t = trainer('b')
+    d = t.run_evaluation()
+    assert d['rolled_back'] is False and d['rollback_kept'] is True
+    assert d['backtrack_beta'] == 0.25 and d['rollback_steps'] == 200
+    assert d['backtrack_score'] == pytest.approx(0.475, abs=1e-4)
+    assert d['rollback_score'] == pytest.approx(0.4)        # the evaluated actor's own
+    # β = 1/2 fails on the evaluation seed and is not run on the confirm seed
+    assert [s for s, _ in evaluate.calls] == [tr.EVAL_SEED, CONFIRM_SEED, tr.EVAL_SEED,
+                                              tr.EVAL_SEED, CONFIRM_SEED]
+    assert [x for _, x in evaluate.calls] == pytest.approx([1, 1, 0.5, 0.25, 0.25], abs=1e-3)
+    assert torch.allclose(actor_params(t), ref['safe'] + 0.25 * ref['delta'], atol=1e-6)
+    for f in (tr.LAST_SAFE_POLICY, 'best_policy.safetensors',
+              'candidates/policy_000000200_b250.safetensors'):
+        saved = Policy.from_file(tmp_path / 'b' / f).tensors()
+        assert torch.equal(torch.nn.utils.parameters_to_vector(
+            [saved[f'actor.{k}'] for k in t.agent.actor.state_dict()]), actor_params(t)), f
+    assert d['saved_best'] is True and d['best_score'] == d['backtrack_score']
+    assert t.history[-1]['backtrack_score'] == d['backtrack_score']   # the margin's reference
+    t.close()
+    # every point falls: θ_s comes back, after the n tries
+    ref.update(falls_past=0.1)
+    evaluate.calls = []
+    t = trainer('n')
+    d = t.run_evaluation()
+    assert d['rolled_back'] is True and d['backtrack_beta'] == 0.0
+    assert [x for _, x in evaluate.calls] == pytest.approx([1, 1, 0.5, 0.25, 0.125], abs=1e-3)
+    assert torch.equal(actor_params(t), ref['safe'])
+    t.close()
+    # safe points slower than the best kept one + margin are not kept either
+    ref.update(rms=lambda d: 0.5 + 0.2 * (1 - d), falls_past=0.6)
+    t = trainer('m', rollback_margin=0.01)
+    d = t.run_evaluation()
+    assert d['rolled_back'] is True and d['backtrack_beta'] == 0.0
+    assert torch.equal(actor_params(t), ref['safe'])
+    t.close()
+    for bad in (-1, 21, 1.5, True):
+        with pytest.raises(ValueError, match='rollback_backtrack must be'):
+            tiny(tmp_path, 10, eval_every=100, rollback_unsafe=True, rollback_backtrack=bad)
+    with pytest.raises(ValueError, match='rollback_backtrack needs rollback_unsafe'):
+        tiny(tmp_path, 10, eval_every=100, rollback_backtrack=2)
+
+
 def test_rollback_unsafe_starts_from_the_init_policy_and_resumes_exactly(tmp_path,
                                                                          monkeypatch):
     """With init_policy (or init_from) the warm start's actor is the first safe one; a run

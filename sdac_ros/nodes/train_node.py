@@ -93,6 +93,8 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
                         'confirm seed puts the last safe actor back (false = off)', None),
     'rollback_margin': ('local: m/s; a safe actor scoring more than this above the best kept '
                         'one rolls back too (< 0 = off: only unsafe ones)', (-1.0, 100.0)),
+    'rollback_backtrack': ('local: before a rollback, try this many points 1/2, 1/4, … of the '
+                           'way from the last safe actor (0 = off)', (0, 20)),
     'collector': ('local: in-process fleet; topic: transitions from /sdac/transitions',
                   ('local', 'topic')),
     'tensorboard': ('also write TensorBoard scalars to run_dir/tb (if torch.utils.tensorboard '

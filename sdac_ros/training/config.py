@@ -161,6 +161,16 @@ class TrainConfig:
     kept actors is rolled back too, so the actor stays within m of the best it has been
     (the first kept actor sets the reference; with `init_policy` that is the evaluation at
     the end of the critic warm-up). None: only unsafe actors roll back."""
+    rollback_backtrack: int = 0
+    """n ≥ 0 of `rollback_unsafe`: before an actor θ is rolled back to the last safe θ_s,
+    try θ_β = θ_s + β (θ − θ_s) for β = 1/2, 1/4, …, 1/2ⁿ (every actor and normaliser
+    tensor; the normaliser is frozen after a rollback, so that is the segment between the two
+    policies), each evaluated on the evaluation seed and every confirm seed; the first that
+    is kept (safe on all of them and within `rollback_margin`) becomes the actor and the last
+    safe one, else θ_s comes back. It is the line search of a trust-region step with the
+    evaluation as its acceptance test: a branch of 8 policy steps that went too far is cut
+    back instead of thrown away. Each try costs one evaluation per seed. Logged as
+    `backtrack_beta` (the β kept, 0 if none was) and `backtrack_score`. 0: off."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False
@@ -237,6 +247,11 @@ class TrainConfig:
             raise ValueError(f'rollback_margin must be None or finite and >= 0, got {m!r}')
         if m is not None and not self.rollback_unsafe:
             raise ValueError('rollback_margin needs rollback_unsafe: true')
+        n = self.rollback_backtrack
+        if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 20:
+            raise ValueError(f'rollback_backtrack must be an integer in [0, 20], got {n!r}')
+        if n and not self.rollback_unsafe:
+            raise ValueError('rollback_backtrack needs rollback_unsafe: true')
         if self.rollback_unsafe and self.collector != 'local':
             raise ValueError('rollback_unsafe needs collector: local (the topic collector runs '
                              'no evaluations)')

@@ -91,8 +91,11 @@ def _safeguard_lines(train_cfg: dict) -> list[str]:
         m = train_cfg.get('rollback_margin')
         slower = (f', or scored more than {float(m):g} m/s above the best kept actor,'
                   if m is not None else '')
+        n = int(train_cfg.get('rollback_backtrack') or 0)
+        back = (f' (or the first of {n} points 1/2, 1/4, … of the way from it that passed)'
+                if n else '')
         lines.append('- rollback (outside the paper): an evaluation that fell or broke a limit '
-                     f'on its seed or a confirm seed{slower} put the last safe actor back')
+                     f'on its seed or a confirm seed{slower} put the last safe actor back{back}')
     return lines
 
 

@@ -577,6 +577,13 @@ class Trainer:
             d['kept_candidate'] = self._keep_candidate(res.rms_vx)
         if self.cfg.rollback_unsafe:
             d.update(self._rollback(res.safe and all(c.safe for c in checks), score))
+            if d.get('backtrack_beta'):          # a kept backtrack is the actor in use now
+                if d['backtrack_score'] < self.best_rms_vx():
+                    self._save_policy(self.run_dir / 'best_policy.safetensors')
+                    d.update(saved_best=True, best_score=d['backtrack_score'])
+                    self._best_checkpoint_due = self.cfg.keep_best_checkpoint
+                d['backtrack_candidate'] = self._keep_candidate(
+                    d['backtrack_rms_vx'], tag=f'_b{round(1000 * d["backtrack_beta"])}')
         d['eval_seconds'] = time.perf_counter() - t0
         flat = {k: v for k, v in d.items() if not isinstance(v, list)}
         for name, rate in zip(res.cost_names, res.cost_rates):
@@ -596,8 +603,10 @@ class Trainer:
         margin = self.cfg.rollback_margin
         # scores compare only over the same seeds (a resumed or branched run may name others)
         seeds = [EVAL_SEED, *self.cfg.confirm_seeds]
-        ref = min((h['rollback_score'] for h in self.history if h.get('rollback_kept')
-                   and h.get('rollback_seeds', seeds) == seeds), default=math.inf)
+        # the kept actor's score: a kept backtrack's own, else the evaluated actor's
+        ref = min((h.get('backtrack_score', h['rollback_score']) for h in self.history
+                   if h.get('rollback_kept') and h.get('rollback_seeds', seeds) == seeds),
+                  default=math.inf)
         fields: dict[str, Any] = {'rollback_score': score, 'rollback_seeds': seeds}
         if safe and (margin is None or score <= ref + margin):
             self._save_policy(path)
@@ -606,6 +615,18 @@ class Trainer:
         if not path.is_file():                      # no safe actor yet: nothing to go back to
             return {**fields, 'rollback_kept': False, 'rolled_back': False}
         last = Policy.from_file(path)
+        if self.cfg.rollback_backtrack:
+            kept = self._backtrack(last.tensors(), seeds,
+                                   math.inf if margin is None else ref + margin)
+            if kept is not None:
+                beta, kept_score, eval_rms = kept
+                self._save_policy(path)
+                log.info('rollback_backtrack: kept %g of the way from the actor of %d steps '
+                         '(score %.3f)', beta, int(last.info.get('steps', -1)), kept_score)
+                return {**fields, 'rollback_kept': True, 'rolled_back': False,
+                        'rollback_steps': self.steps, 'backtrack_beta': beta,
+                        'backtrack_score': kept_score, 'backtrack_rms_vx': eval_rms}
+            fields['backtrack_beta'] = 0.0
         self.agent.load_policy(last.tensors())
         steps = int(last.info.get('steps', -1))
         log.info('rollback_unsafe: the evaluation at %d steps %s; back to the actor of %d '
@@ -613,15 +634,41 @@ class Trainer:
                  'fell or broke a limit', steps)
         return {**fields, 'rollback_kept': False, 'rolled_back': True, 'rollback_steps': steps}
 
+    def _backtrack(self, safe: dict[str, Any], seeds: list[int],
+                   bound: float) -> tuple[float, float, float] | None:
+        """TrainConfig.rollback_backtrack: θ_β = θ_s + β (θ − θ_s) for β = 1/2, 1/4, …
+        between the last safe policy `safe` (θ_s) and the agent's (θ); the agent takes each
+        in turn. Returns (β, score, RMS v_x on the evaluation seed) of the first one safe on
+        every seed of `seeds` with score (mean RMS v_x over them) ≤ `bound`; None if none
+        is (the agent then holds the last try: the caller puts θ_s back)."""
+        new = self.agent.export_policy()
+        for i in range(1, self.cfg.rollback_backtrack + 1):
+            beta = 0.5 ** i
+            self.agent.load_policy({k: (safe[k] + beta * (v - safe[k])
+                                        if k.startswith(('actor.', 'obs_norm.mean',
+                                                         'obs_norm.std')) else v)
+                                    for k, v in new.items()})
+            results = []
+            for seed in seeds:                   # stop at the first seed it fails
+                results.append(self._evaluate(seed))
+                if not results[-1].safe:
+                    break
+            else:
+                score = float(np.mean([r.rms_vx for r in results]))
+                if score <= bound:
+                    return beta, score, float(results[0].rms_vx)
+        return None
+
     def _save_policy(self, path: Path, **info: Any) -> None:
         """Export the current actor + normaliser as a policy file (atomic write)."""
         from sdac_ros.agent import Policy
         Policy.from_tensors(self.agent.export_policy(),
                             info={**self.policy_metadata(), **info}).save(path)
 
-    def _keep_candidate(self, rms_vx: float) -> bool:
+    def _keep_candidate(self, rms_vx: float, tag: str = '') -> bool:
         """Save this policy into candidates/ if it is among the `keep_candidates` lowest
-        RMS v_x of the safe evaluations there; drop the worst beyond that. True if kept."""
+        RMS v_x of the safe evaluations there; drop the worst beyond that. True if kept.
+        `tag` marks the file name of a kept backtrack (policy_<steps>_b<1000 β>)."""
         k = self.cfg.keep_candidates
         if k <= 0:
             return False
@@ -637,7 +684,8 @@ class Trainer:
         if len(kept) >= k and rms_vx >= kept[k - 1][0]:
             return False
         folder.mkdir(exist_ok=True)
-        self._save_policy(folder / f'policy_{self.steps:09d}.safetensors', eval_rms_vx=rms_vx)
+        self._save_policy(folder / f'policy_{self.steps:09d}{tag}.safetensors',
+                          eval_rms_vx=rms_vx)
         for _, f in kept[k - 1:]:                          # the new one pushed these out
             f.unlink()
         return True
