@@ -1,6 +1,8 @@
 # session 40: cs_rbw (rollback_unsafe with rollback_margin 0.01 from the shipped policy) with
 # cs_ex4dn's explorers (4 robots at sigma*e, their states out of the policy step), so the
 # critics see wider actions around the pinned actor and learn its action gradients
+# (init_policy was then session 30's policy, cs_lkc 192 k: policies/cassie.safetensors before
+# session 40 shipped this run's 120 k actor)
 base: /work/main/config/train_cassie.yaml
 run_dir: runs/cs_rbx
 num_threads: 1
