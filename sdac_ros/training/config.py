@@ -164,13 +164,14 @@ class TrainConfig:
     rollback_backtrack: int = 0
     """n ≥ 0 of `rollback_unsafe`: before an actor θ is rolled back to the last safe θ_s,
     try θ_β = θ_s + β (θ − θ_s) for β = 1/2, 1/4, …, 1/2ⁿ (every actor and normaliser
-    tensor; the normaliser is frozen after a rollback, so that is the segment between the two
-    policies), each evaluated on the evaluation seed and every confirm seed; the first that
-    is kept (safe on all of them and within `rollback_margin`) becomes the actor and the last
-    safe one, else θ_s comes back. It is the line search of a trust-region step with the
+    tensor; a rollback holds the normaliser fixed, so that is the segment between the two
+    policies), each evaluated on the evaluation seed and every confirm seed (a try stops at
+    the first seed it fails); the first that is kept (safe on all of them and within
+    `rollback_margin`) becomes the actor and the last safe one, else θ_s comes back. It is the line search of a trust-region step with the
     evaluation as its acceptance test: a branch of 8 policy steps that went too far is cut
     back instead of thrown away. Each try costs one evaluation per seed. Logged as
-    `backtrack_beta` (the β kept, 0 if none was) and `backtrack_score`. 0: off."""
+    `backtrack_beta` (the β kept, 0 if none was), `backtrack_score` and `backtrack_rms_vx`
+    (its RMS v_x on the evaluation seed). 0: off."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False
