@@ -1,4 +1,4 @@
-# session 41: cs_rbx branched at 200 k (actor of 152 k after five rollbacks in a row) with
+# session 41: cs_rbx branched at 200 k (actor of 152 k after six rollbacks in a row) with
 # rollback_backtrack 3: an unsafe actor is cut back to 1/2, 1/4, 1/8 of its way from the
 # last safe one before it is thrown away
 # (its CSVs lack cs_rbx's rows 152-200 k, which are in docs/runs/cs_rbx: the branch copied the
