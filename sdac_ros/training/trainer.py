@@ -570,18 +570,14 @@ class Trainer:
                      confirm_limits_met=all(c.limits_met for c in checks),
                      confirm_fall_rate=max(c.fall_rate for c in checks))
         if candidate and all(c.safe for c in checks) and score < self.best_rms_vx():
-            self._save_policy(self.run_dir / 'best_policy.safetensors')
-            d.update(saved_best=True, best_score=score)
-            self._best_checkpoint_due = self.cfg.keep_best_checkpoint
+            d.update(self._save_best(score))
         if res.safe:
             d['kept_candidate'] = self._keep_candidate(res.rms_vx)
         if self.cfg.rollback_unsafe:
             d.update(self._rollback(res.safe and all(c.safe for c in checks), score))
             if d.get('backtrack_beta'):          # a kept backtrack is the actor in use now
                 if d['backtrack_score'] < self.best_rms_vx():
-                    self._save_policy(self.run_dir / 'best_policy.safetensors')
-                    d.update(saved_best=True, best_score=d['backtrack_score'])
-                    self._best_checkpoint_due = self.cfg.keep_best_checkpoint
+                    d.update(self._save_best(d['backtrack_score']))
                 d['backtrack_candidate'] = self._keep_candidate(
                     d['backtrack_rms_vx'], tag=f'_b{round(1000 * d["backtrack_beta"])}')
         d['eval_seconds'] = time.perf_counter() - t0
@@ -590,6 +586,13 @@ class Trainer:
             flat[f'cost_{name}'] = rate
         self.eval_log.write(flat)
         return d
+
+    def _save_best(self, score: float) -> dict[str, Any]:
+        """The agent's actor as best_policy.safetensors (its best checkpoint follows after
+        the round's row, with keep_best_checkpoint); returns the evaluation's log fields."""
+        self._save_policy(self.run_dir / 'best_policy.safetensors')
+        self._best_checkpoint_due = self.cfg.keep_best_checkpoint
+        return {'saved_best': True, 'best_score': score}
 
     def _rollback(self, safe: bool, score: float) -> dict[str, Any]:
         """TrainConfig.rollback_unsafe after an evaluation with verdict `safe` (every seed)
