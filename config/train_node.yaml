@@ -37,6 +37,7 @@
     rollback_unsafe: false       # local: an unsafe evaluation puts the last safe actor back
     rollback_margin: -1.0        # local: m/s over the best kept actor that rolls back (<0 off)
     rollback_backtrack: 0        # local: tries 1/2, 1/4, ... of the way back before a rollback
+    rollback_noise_falls: -1     # local: most extra noisy falls over the last safe actor (<0 off)
     collector: local             # local (in-process fleet) | topic (/sdac/transitions)
     tensorboard: false           # also TensorBoard scalars in run_dir/tb
     # --- the node ---

@@ -66,6 +66,13 @@ def test_eval_sweeps_policies_and_seeds(run_dir, tmp_path, capsys):
                       '--json', str(tmp_path / 'again.json')]) == 0
     again = json.loads((tmp_path / 'again.json').read_text())
     assert [d['rms_vx'] for d in again] == [d['rms_vx'] for d in data]
+    # --noise: the policy's own noise, the same draws on a rerun, other figures than the mean's
+    for name in ('noisy.json', 'noisy2.json'):
+        assert eval_main(['--robot', 'mini_cheetah', '--policy', ckpt, '--seed', '4', '--noise',
+                          '--episodes', '2', '--steps', '20', '--json', str(tmp_path / name)]) == 0
+    assert "(with the policy's own noise)" in capsys.readouterr().out
+    noisy = [json.loads((tmp_path / n).read_text()) for n in ('noisy.json', 'noisy2.json')]
+    assert noisy[0]['rms_vx'] == noisy[1]['rms_vx'] != one['rms_vx']
     summary = [l for l in rows if '| all 2 |' in l][0]
     verdict = 'yes' if data[0]['fall_rate'] == 0 and data[1]['fall_rate'] == 0 and \
         data[0]['limits_met'] and data[1]['limits_met'] else 'no'
@@ -121,6 +128,8 @@ def test_card_names_the_training_safeguards():
     assert len(lines) == 1 and 'more than 0.01 m/s above the best kept actor' in lines[0]
     lines = _safeguard_lines({'rollback_unsafe': True, 'rollback_backtrack': 3})
     assert len(lines) == 1 and 'the first of 3 points 1/2, 1/4' in lines[0]
+    lines = _safeguard_lines({'rollback_unsafe': True, 'rollback_noise_falls': 0})
+    assert len(lines) == 1 and 'fell in more than 0 episodes more than the last safe' in lines[0]
 
 
 def test_ship_a_kept_policy_file_of_the_run(run_dir, tmp_path):

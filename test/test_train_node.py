@@ -58,7 +58,8 @@ def test_parameters_cover_train_config_and_yaml_files():
         assert f.name in defaults, f'TrainConfig.{f.name} has no train_node parameter'
         if f.name in ('sdac', 'task', 'log_std_max_schedule'):
             assert yaml.safe_load(defaults[f.name]) == getattr(base, f.name)
-        elif f.name not in ('run_dir', 'init_from', 'init_policy', 'rollback_margin'):
+        elif f.name not in ('run_dir', 'init_from', 'init_policy', 'rollback_margin',
+                            'rollback_noise_falls'):
             assert defaults[f.name] == getattr(base, f.name), f.name
     assert defaults['rollback_margin'] < 0 and base.rollback_margin is None   # < 0 = None
     assert train_node.train_config_from_params({'rollback_margin': -1.0}).rollback_margin \
@@ -66,6 +67,12 @@ def test_parameters_cover_train_config_and_yaml_files():
     assert train_node.train_config_from_params(
         {'rollback_margin': 0.02, 'rollback_unsafe': True, 'eval_every': 8000}
     ).rollback_margin == 0.02
+    assert defaults['rollback_noise_falls'] < 0 and base.rollback_noise_falls is None
+    assert train_node.train_config_from_params(
+        {'rollback_noise_falls': -1}).rollback_noise_falls is None
+    assert train_node.train_config_from_params(
+        {'rollback_noise_falls': 2, 'rollback_unsafe': True, 'eval_every': 8000}
+    ).rollback_noise_falls == 2
     assert defaults['init_from'] == '' and base.init_from is None      # '' = None
     assert defaults['init_policy'] == '' and base.init_policy is None
     for name, declared in (('train_node', defaults),

@@ -1066,6 +1066,95 @@ def test_rollback_backtrack_keeps_the_first_safe_point_toward_the_last_safe_acto
         tiny(tmp_path, 10, eval_every=100, rollback_backtrack=2)
 
 
+def test_rollback_noise_falls_compares_noisy_falls_with_the_last_safe_actor(tmp_path,
+                                                                          monkeypatch):
+    """rollback_noise_falls n: an actor that passes the deterministic judgement is run with
+    its own noise (same seeded draws for every actor) on every seed, and kept only if it
+    falls there in at most n more episodes than the last safe actor did; the anchor's count
+    carries over rows that roll back, and a kept backtrack point sets it too."""
+    from sdac_ros.training import evaluate as ev
+    from sdac_ros.training import trainer as tr
+
+    calls, noisy_falls, det_falls = [], [], []
+
+    def evaluate(act, robot, episodes, seed, task_overrides, num_threads):
+        o = np.zeros((1, t.agent.obs_dim), np.float32)
+        noisy = not np.array_equal(act(o), act(o))          # draws differ only under noise
+        calls.append((seed, noisy))
+        if noisy:                                             # per-seed fall rate, 2 episodes
+            return _fake_eval(0.5, noisy_falls.pop(0))
+        return _fake_eval(0.5, det_falls.pop(0) if det_falls else 0.0)
+
+    monkeypatch.setattr(ev, 'evaluate', evaluate)
+    t = Trainer(tiny(tmp_path / 'r', 0, resume=False, eval_every=10**9, rollback_unsafe=True,
+                     rollback_noise_falls=0))
+
+    def judge(steps, noisy, det=()):
+        with torch.no_grad():
+            for p in t.agent.actor.parameters():
+                p.add_(0.01 * torch.randn_like(p))
+        calls.clear()
+        noisy_falls[:] = noisy
+        det_falls[:] = det
+        t.steps = steps
+        d = t.run_evaluation()
+        assert not noisy_falls                                # every planned draw was used
+        return d
+
+    both = [(tr.EVAL_SEED, False), (CONFIRM_SEED, False), (tr.EVAL_SEED, True),
+            (CONFIRM_SEED, True)]
+    d = judge(100, [0.5, 0.5])           # the first safe actor sets the count: 2 falls
+    assert d['rollback_kept'] and d['noise_falls'] == 2 and 'noise_ref_falls' not in d
+    assert calls == both
+    d = judge(200, [1.0, 0.0])           # 2 <= 2 + 0: kept
+    assert d['rollback_kept'] and (d['noise_falls'], d['noise_ref_falls']) == (2, 2)
+    safe = actor_params(t)
+    d = judge(300, [1.0, 0.5])           # 3 > 2: rolled back
+    assert d['rolled_back'] and (d['noise_falls'], d['noise_ref_falls']) == (3, 2)
+    assert torch.equal(actor_params(t), safe)
+    d = judge(400, [], det=[0.5])        # falls deterministically: no noisy run at all
+    assert d['rolled_back'] and 'noise_falls' not in d
+    assert calls == both[:2]
+    d = judge(500, [1.0, 1.0])           # the reference is still the 200-step actor's 2
+    assert d['rolled_back'] and d['noise_ref_falls'] == 2
+    d = judge(600, [0.5, 0.0])
+    assert d['rollback_kept'] and d['noise_falls'] == 1
+    # the noisy runs draw the same noise for a policy judged twice on one seed
+    seen = []
+    monkeypatch.setattr(ev, 'evaluate', lambda act, **kw: seen.append(
+        act(np.zeros((3, t.agent.obs_dim), np.float32))) or _fake_eval(0.5, 0.0))
+    tensors = t.agent.export_policy()
+    t._evaluate(7, noisy=tensors)
+    t._evaluate(7, noisy=tensors)
+    t._evaluate(8, noisy=tensors)
+    assert np.array_equal(seen[0], seen[1]) and not np.array_equal(seen[0], seen[2])
+    monkeypatch.setattr(ev, 'evaluate', evaluate)
+    t.close()
+    # from an init policy the anchor's count is measured on its file, before the candidate's
+    t = Trainer(tiny(tmp_path / 'i', 0, resume=False, eval_every=10**9, rollback_unsafe=True,
+                     rollback_noise_falls=0, init_policy=str(tmp_path / 'r' /
+                                                             tr.LAST_SAFE_POLICY)))
+    d = judge(100, [0.5, 0.0, 0.5, 0.5])   # anchor 1, candidate 2: rolled back
+    assert d['rolled_back'] and (d['noise_falls'], d['noise_ref_falls']) == (2, 1)
+    assert calls == both + both[2:]
+    t.close()
+    # with backtracking: β = 1/2 passes the deterministic check, then the noisy one
+    t = Trainer(tiny(tmp_path / 'b', 0, resume=False, eval_every=10**9, rollback_unsafe=True,
+                     rollback_noise_falls=1, rollback_backtrack=2))
+    judge(100, [0.5, 0.0])               # count 1
+    d = judge(200, [1.0, 1.0, 1.0, 0.5, 0.5, 0.5])   # θ: 4, β 1/2: 3 > 1 + 1; β 1/4: 2 kept
+    assert d['backtrack_beta'] == 0.25 and d['backtrack_noise_falls'] == 2
+    assert (d['noise_falls'], d['noise_ref_falls']) == (4, 1)
+    d = judge(300, [1.0, 1.0] * 3)       # 4 > 2 + 1 (the kept point's count), β 1/2, 1/4 too
+    assert d['rolled_back'] and d['backtrack_beta'] == 0.0 and d['noise_ref_falls'] == 2
+    t.close()
+    for bad in (-1, 1.5, True, 'x'):
+        with pytest.raises(ValueError, match='rollback_noise_falls must be'):
+            tiny(tmp_path, 10, eval_every=100, rollback_unsafe=True, rollback_noise_falls=bad)
+    with pytest.raises(ValueError, match='rollback_noise_falls needs rollback_unsafe'):
+        tiny(tmp_path, 10, eval_every=100, rollback_noise_falls=0)
+
+
 def test_rollback_unsafe_starts_from_the_init_policy_and_resumes_exactly(tmp_path,
                                                                          monkeypatch):
     """With init_policy (or init_from) the warm start's actor is the first safe one; a run

@@ -95,6 +95,9 @@ TRAIN_PARAMETERS: dict[str, tuple[str, Any]] = {
                         'one rolls back too (< 0 = off: only unsafe ones)', (-1.0, 100.0)),
     'rollback_backtrack': ('local: before a rollback, try this many points 1/2, 1/4, … of the '
                            'way from the last safe actor (0 = off)', (0, 20)),
+    'rollback_noise_falls': ('local: a kept actor, run with its own noise on the same seeds, '
+                             'may fall in at most this many more episodes than the last safe '
+                             'actor (< 0 = off)', (-1, 100000)),
     'collector': ('local: in-process fleet; topic: transitions from /sdac/transitions',
                   ('local', 'topic')),
     'tensorboard': ('also write TensorBoard scalars to run_dir/tb (if torch.utils.tensorboard '
@@ -136,6 +139,7 @@ def parameter_defaults() -> dict[str, Any]:
     out['init_from'] = ''                       # ROS parameters have no None
     out['init_policy'] = ''
     out['rollback_margin'] = -1.0               # < 0 = None (off)
+    out['rollback_noise_falls'] = -1            # < 0 = None (off)
     out.update({name: default for name, (default, _, _) in NODE_PARAMETERS.items()})
     return out
 
@@ -198,6 +202,9 @@ def train_config_from_params(values: Mapping[str, Any]):
     margin = kwargs.get('rollback_margin')
     if isinstance(margin, (int, float)) and not isinstance(margin, bool) and margin < 0:
         kwargs['rollback_margin'] = None         # < 0 = off (ROS parameters have no None)
+    falls = kwargs.get('rollback_noise_falls')
+    if isinstance(falls, int) and not isinstance(falls, bool) and falls < 0:
+        kwargs['rollback_noise_falls'] = None    # < 0 = off
     if not kwargs.get('run_dir'):
         # runs/<robot name>: the file stem when the robot is given as a YAML path
         robot = str(kwargs.get('robot', TrainConfig().robot))

@@ -172,6 +172,20 @@ class TrainConfig:
     back instead of thrown away. Each try costs one evaluation per seed. Logged as
     `backtrack_beta` (the β kept, 0 if none was), `backtrack_score` and `backtrack_rms_vx`
     (its RMS v_x on the evaluation seed). 0: off."""
+    rollback_noise_falls: int | None = None
+    """n ≥ 0 of `rollback_unsafe`: an actor that passes the deterministic judgement (and
+    `rollback_margin`) is also run with its own noise, actions drawn from π(·|s) with a
+    generator seeded by each seed, on the evaluation seed and every confirm seed; it is kept
+    only if it falls there in at most n more episodes than the last safe actor did on the
+    same episodes and noise (paired: same seeds, commands and draws), else it is rolled back
+    (or backtracked; each backtrack point is judged the same way). From scratch, the first
+    kept actor sets the count. Why: Cassie's actors fall in about 0.5 % of their
+    deterministic episodes, which a judgement of 80–160 episodes passes by luck (session
+    41), but under their own noise they fall 3–10× as often, so the noisy count tells a
+    more fragile actor from its anchor with the same episodes. Costs one more evaluation per
+    seed for each actor that passes the rest. Logged as `noise_falls` (the evaluated
+    actor's), `noise_ref_falls` (the last safe actor's) and `backtrack_noise_falls`.
+    None: off (the deterministic judgement only)."""
     collector: str = 'local'
     """'local' (in-process fleet) or 'topic' (transitions arrive from ROS actors)."""
     tensorboard: bool = False
@@ -253,6 +267,11 @@ class TrainConfig:
             raise ValueError(f'rollback_backtrack must be an integer in [0, 20], got {n!r}')
         if n and not self.rollback_unsafe:
             raise ValueError('rollback_backtrack needs rollback_unsafe: true')
+        k = self.rollback_noise_falls
+        if k is not None and (isinstance(k, bool) or not isinstance(k, int) or k < 0):
+            raise ValueError(f'rollback_noise_falls must be None or an integer >= 0, got {k!r}')
+        if k is not None and not self.rollback_unsafe:
+            raise ValueError('rollback_noise_falls needs rollback_unsafe: true')
         if self.rollback_unsafe and self.collector != 'local':
             raise ValueError('rollback_unsafe needs collector: local (the topic collector runs '
                              'no evaluations)')

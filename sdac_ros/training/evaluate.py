@@ -179,6 +179,16 @@ def _seed_list(text: str) -> list[int]:
     return seeds
 
 
+def _actor(policy, noise: bool, seed: int) -> Callable[[np.ndarray], np.ndarray]:
+    """`policy`'s mean action, or with `noise` a ~ π(·|s) from a generator seeded by `seed`
+    (the same draws for every policy with the same action size)."""
+    if not noise:
+        return lambda o: policy.act(o, deterministic=True)
+    import torch
+    gen = torch.Generator().manual_seed(seed)
+    return lambda o: policy.act(o, deterministic=False, generator=gen)
+
+
 @cli_errors('sdac-eval')
 def main(argv: list[str] | None = None) -> int:
     from sdac_ros.agent import Policy
@@ -198,6 +208,11 @@ def main(argv: list[str] | None = None) -> int:
                    help='comma-separated seeds, e.g. 12345,1,2,3 (replaces --seed): with '
                         'several policies or seeds, one row per policy and seed and a '
                         'summary per policy')
+    p.add_argument('--noise', action='store_true',
+                   help="act with the policy's own noise, a ~ π(·|s) drawn by a generator "
+                        'seeded by each seed (the same draws for every policy): a '
+                        'robustness check; default: the deterministic mean action, as the '
+                        'cards are scored')
     p.add_argument('--json', default=None, help='also write the result(s) as JSON here')
     p.add_argument('--per-episode', action='store_true',
                    help='also print one row per episode (command, achieved velocity, error); '
@@ -232,18 +247,19 @@ def main(argv: list[str] | None = None) -> int:
             print(f'sdac-eval: {path} was trained on {trained_on!r}; {spec.name!r} is a '
                   f'variant of it', file=sys.stderr)
         task_overrides = policy.info.get('task', {})
-        runs = [(seed, evaluate(lambda o: policy.act(o, deterministic=True), robot=args.robot,
+        runs = [(seed, evaluate(_actor(policy, args.noise, seed), robot=args.robot,
                                 episodes=args.episodes, steps=args.steps, seed=seed,
                                 task_overrides=task_overrides)) for seed in seeds]
         groups.append((str(path), runs))
+    mode = " (with the policy's own noise)" if args.noise else ''
     if single:
         res = groups[0][1][0][1]
-        print(format_table(res, f'{spec.name}: {paths[0]}'))
+        print(format_table(res, f'{spec.name}: {paths[0]}{mode}'))
         if args.per_episode:
             print()
             print(format_episodes(res))
     else:
-        print(f'{spec.name}: {len(paths)} policies × seeds {seeds}')
+        print(f'{spec.name}: {len(paths)} policies × seeds {seeds}{mode}')
         print(format_sweep(groups))
     if args.json:
         import json

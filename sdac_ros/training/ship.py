@@ -94,8 +94,12 @@ def _safeguard_lines(train_cfg: dict) -> list[str]:
         n = int(train_cfg.get('rollback_backtrack') or 0)
         back = (f' (or the first of {n} points 1/2, 1/4, … of the way from it that passed)'
                 if n else '')
+        k = train_cfg.get('rollback_noise_falls')
+        noisy = (f', or, run with its own noise, fell in more than {int(k)} episodes more '
+                 'than the last safe actor on the same seeds,' if k is not None else '')
         lines.append('- rollback (outside the paper): an evaluation that fell or broke a limit '
-                     f'on its seed or a confirm seed{slower} put the last safe actor back{back}')
+                     f'on its seed or a confirm seed{slower}{noisy} put the last safe actor '
+                     f'back{back}')
     return lines
 
 

@@ -543,11 +543,52 @@ class Trainer:
         saved = [h.get('best_score', h['rms_vx']) for h in self.history if h.get('saved_best')]
         return min(saved, default=float('inf'))
 
-    def _evaluate(self, seed: int):
+    def _evaluate(self, seed: int, noisy: dict[str, torch.Tensor] | None = None):
+        """The evaluation on `seed` of the agent's deterministic actor, or, given policy
+        tensors `noisy`, of that policy with its own noise: a ~ π(·|s) drawn by a generator
+        seeded by `seed`, the same draws for every policy judged there."""
         from sdac_ros.training import evaluate as ev   # module attribute: tests replace it
-        return ev.evaluate(lambda o: self.agent.act(o, deterministic=True)[0],
-                           robot=self.cfg.robot, episodes=self.cfg.eval_episodes, seed=seed,
-                           task_overrides=self.cfg.task, num_threads=self.cfg.num_threads)
+        if noisy is None:
+            def act(o):
+                return self.agent.act(o, deterministic=True)[0]
+        else:
+            from sdac_ros.agent import Policy
+            policy = Policy.from_tensors(noisy)
+            gen = torch.Generator().manual_seed(seed)
+
+            def act(o):
+                return policy.act(o, deterministic=False, generator=gen)
+        return ev.evaluate(act, robot=self.cfg.robot, episodes=self.cfg.eval_episodes,
+                           seed=seed, task_overrides=self.cfg.task,
+                           num_threads=self.cfg.num_threads)
+
+    def _noise_falls(self, seeds: list[int], tensors: dict[str, torch.Tensor] | None = None
+                     ) -> int:
+        """TrainConfig.rollback_noise_falls: episodes that fell over `seeds` with the
+        policy `tensors` (default: the agent's) run with its own noise."""
+        tensors = self.agent.export_policy() if tensors is None else tensors
+        return sum(round(r.fall_rate * r.episodes)
+                   for r in (self._evaluate(s, noisy=tensors) for s in seeds))
+
+    def _noise_ref(self, seeds: list[int], path: Path) -> int | None:
+        """The last safe actor's noisy fall count on `seeds`: from the newest evaluation row
+        that kept an actor or compared with one, else measured on the file at `path`
+        (None if there is none)."""
+        for h in reversed(self.history[:-1]):        # [-1] is the evaluation being judged
+            if h.get('rollback_seeds', seeds) != seeds:
+                break
+            if h.get('rollback_kept'):
+                kept = h.get('backtrack_noise_falls' if h.get('backtrack_beta')
+                             else 'noise_falls')
+                if kept is not None:
+                    return int(kept)
+                break                                # kept before the option was on
+            if h.get('noise_ref_falls') is not None:
+                return int(h['noise_ref_falls'])
+        if not path.is_file():
+            return None
+        from sdac_ros.agent import Policy
+        return self._noise_falls(seeds, Policy.from_file(path).tensors())
 
     def run_evaluation(self) -> dict[str, Any]:
         t0 = time.perf_counter()
@@ -611,7 +652,16 @@ class Trainer:
                    if h.get('rollback_kept') and h.get('rollback_seeds', seeds) == seeds),
                   default=math.inf)
         fields: dict[str, Any] = {'rollback_score': score, 'rollback_seeds': seeds}
-        if safe and (margin is None or score <= ref + margin):
+        within = safe and (margin is None or score <= ref + margin)
+        noise_bound = math.inf                      # most noisy falls a kept actor may have
+        if within and self.cfg.rollback_noise_falls is not None:
+            nref = self._noise_ref(seeds, path)
+            fields['noise_falls'] = self._noise_falls(seeds)
+            if nref is not None:
+                fields['noise_ref_falls'] = nref
+                noise_bound = nref + self.cfg.rollback_noise_falls
+            within = fields['noise_falls'] <= noise_bound
+        if within:
             self._save_policy(path)
             return {**fields, 'rollback_kept': True, 'rolled_back': False,
                     'rollback_steps': self.steps}
@@ -619,31 +669,45 @@ class Trainer:
             return {**fields, 'rollback_kept': False, 'rolled_back': False}
         last = Policy.from_file(path)
         if self.cfg.rollback_backtrack:
+            if self.cfg.rollback_noise_falls is not None and 'noise_ref_falls' not in fields:
+                nref = self._noise_ref(seeds, path)  # the evaluated actor did not get this far
+                fields['noise_ref_falls'] = nref
+                noise_bound = nref + self.cfg.rollback_noise_falls
             kept = self._backtrack(last.tensors(), seeds,
-                                   math.inf if margin is None else ref + margin)
+                                   math.inf if margin is None else ref + margin,
+                                   noise_bound if self.cfg.rollback_noise_falls is not None
+                                   else None)
             if kept is not None:
-                beta, kept_score, eval_rms = kept
+                beta, kept_score, eval_rms, kept_falls = kept
                 self._save_policy(path)
                 log.info('rollback_backtrack: kept %g of the way from the actor of %d steps '
                          '(score %.3f)', beta, int(last.info.get('steps', -1)), kept_score)
-                return {**fields, 'rollback_kept': True, 'rolled_back': False,
-                        'rollback_steps': self.steps, 'backtrack_beta': beta,
-                        'backtrack_score': kept_score, 'backtrack_rms_vx': eval_rms}
+                out = {**fields, 'rollback_kept': True, 'rolled_back': False,
+                       'rollback_steps': self.steps, 'backtrack_beta': beta,
+                       'backtrack_score': kept_score, 'backtrack_rms_vx': eval_rms}
+                if kept_falls is not None:
+                    out['backtrack_noise_falls'] = kept_falls
+                return out
             fields['backtrack_beta'] = 0.0
         self.agent.load_policy(last.tensors())
         steps = int(last.info.get('steps', -1))
+        why = ('fell or broke a limit' if not safe else
+               'was slower than the margin allows' if margin is not None and score > ref + margin
+               else 'fell more often under its own noise than the last safe actor')
         log.info('rollback_unsafe: the evaluation at %d steps %s; back to the actor of %d '
-                 'steps', self.steps, 'was slower than the margin allows' if safe else
-                 'fell or broke a limit', steps)
+                 'steps', self.steps, why, steps)
         return {**fields, 'rollback_kept': False, 'rolled_back': True, 'rollback_steps': steps}
 
-    def _backtrack(self, safe: dict[str, Any], seeds: list[int],
-                   bound: float) -> tuple[float, float, float] | None:
+    def _backtrack(self, safe: dict[str, Any], seeds: list[int], bound: float,
+                   noise_bound: float | None = None
+                   ) -> tuple[float, float, float, int | None] | None:
         """TrainConfig.rollback_backtrack: θ_β = θ_s + β (θ − θ_s) for β = 1/2, 1/4, …
         between the last safe policy `safe` (θ_s) and the agent's (θ); the agent takes each
-        in turn. Returns (β, score, RMS v_x on the evaluation seed) of the first one safe on
-        every seed of `seeds` with score (mean RMS v_x over them) ≤ `bound`; None if none
-        is (the agent then holds the last try: the caller puts θ_s back)."""
+        in turn. Returns (β, score, RMS v_x on the evaluation seed, noisy falls or None) of
+        the first one safe on every seed of `seeds` with score (mean RMS v_x over them) ≤
+        `bound` and, given `noise_bound`, at most that many falls over the seeds under its
+        own noise (TrainConfig.rollback_noise_falls); None if none is (the agent then holds
+        the last try: the caller puts θ_s back)."""
         new = self.agent.export_policy()
         for i in range(1, self.cfg.rollback_backtrack + 1):
             beta = 0.5 ** i
@@ -658,8 +722,11 @@ class Trainer:
                     break
             else:
                 score = float(np.mean([r.rms_vx for r in results]))
-                if score <= bound:
-                    return beta, score, float(results[0].rms_vx)
+                if score > bound:
+                    continue
+                falls = None if noise_bound is None else self._noise_falls(seeds)
+                if falls is None or falls <= noise_bound:
+                    return beta, score, float(results[0].rms_vx), falls
         return None
 
     def _save_policy(self, path: Path, **info: Any) -> None:
