@@ -1069,9 +1069,9 @@ def test_rollback_backtrack_keeps_the_first_safe_point_toward_the_last_safe_acto
 def test_rollback_noise_falls_compares_noisy_falls_with_the_last_safe_actor(tmp_path,
                                                                           monkeypatch):
     """rollback_noise_falls n: an actor that passes the deterministic judgement is run with
-    its own noise (same seeded draws for every actor) on every seed, and kept only if it
-    falls there in at most n more episodes than the last safe actor did; the anchor's count
-    carries over rows that roll back, and a kept backtrack point sets it too."""
+    its own noise on every seed, after the last safe actor with the same draws (fresh ones
+    at each evaluation), and kept only if it falls in at most n more episodes; backtrack
+    points are judged the same way."""
     from sdac_ros.training import evaluate as ev
     from sdac_ros.training import trainer as tr
 
@@ -1103,50 +1103,54 @@ def test_rollback_noise_falls_compares_noisy_falls_with_the_last_safe_actor(tmp_
 
     both = [(tr.EVAL_SEED, False), (CONFIRM_SEED, False), (tr.EVAL_SEED, True),
             (CONFIRM_SEED, True)]
-    d = judge(100, [0.5, 0.5])           # the first safe actor sets the count: 2 falls
+    noisy = [(tr.EVAL_SEED, True), (CONFIRM_SEED, True)]
+    d = judge(100, [0.5, 0.5])           # no safe actor yet: the first safe one is kept
     assert d['rollback_kept'] and d['noise_falls'] == 2 and 'noise_ref_falls' not in d
     assert calls == both
-    d = judge(200, [1.0, 0.0])           # 2 <= 2 + 0: kept
+    # then the last safe actor runs first on the same draws: (its falls, the candidate's)
+    d = judge(200, [0.5, 0.5, 1.0, 0.0])     # 2 <= 2 + 0: kept
     assert d['rollback_kept'] and (d['noise_falls'], d['noise_ref_falls']) == (2, 2)
+    assert calls == both + noisy
     safe = actor_params(t)
-    d = judge(300, [1.0, 0.5])           # 3 > 2: rolled back
-    assert d['rolled_back'] and (d['noise_falls'], d['noise_ref_falls']) == (3, 2)
+    d = judge(300, [0.5, 0.0, 1.0, 0.0])     # 2 > 1: rolled back
+    assert d['rolled_back'] and (d['noise_falls'], d['noise_ref_falls']) == (2, 1)
     assert torch.equal(actor_params(t), safe)
     d = judge(400, [], det=[0.5])        # falls deterministically: no noisy run at all
     assert d['rolled_back'] and 'noise_falls' not in d
     assert calls == both[:2]
-    d = judge(500, [1.0, 1.0])           # the reference is still the 200-step actor's 2
-    assert d['rolled_back'] and d['noise_ref_falls'] == 2
-    d = judge(600, [0.5, 0.0])
-    assert d['rollback_kept'] and d['noise_falls'] == 1
-    # the noisy runs draw the same noise for a policy judged twice on one seed
+    d = judge(500, [1.0, 1.0, 1.0, 0.5])     # the anchor measured afresh: 3 <= 4, kept
+    assert d['rollback_kept'] and (d['noise_falls'], d['noise_ref_falls']) == (3, 4)
+    # the noise: the same draws for every policy in one evaluation, fresh ones in the next
     seen = []
     monkeypatch.setattr(ev, 'evaluate', lambda act, **kw: seen.append(
         act(np.zeros((3, t.agent.obs_dim), np.float32))) or _fake_eval(0.5, 0.0))
     tensors = t.agent.export_policy()
-    t._evaluate(7, noisy=tensors)
-    t._evaluate(7, noisy=tensors)
-    t._evaluate(8, noisy=tensors)
-    assert np.array_equal(seen[0], seen[1]) and not np.array_equal(seen[0], seen[2])
+    for seed, draw in ((7, 1), (7, 1), (7, 2), (8, 1)):
+        t._evaluate(seed, noisy=tensors, draw=draw)
+    assert np.array_equal(seen[0], seen[1])
+    assert not np.array_equal(seen[0], seen[2]) and not np.array_equal(seen[0], seen[3])
     monkeypatch.setattr(ev, 'evaluate', evaluate)
     t.close()
-    # from an init policy the anchor's count is measured on its file, before the candidate's
+    # from an init policy: that actor is the anchor of the first evaluation
     t = Trainer(tiny(tmp_path / 'i', 0, resume=False, eval_every=10**9, rollback_unsafe=True,
                      rollback_noise_falls=0, init_policy=str(tmp_path / 'r' /
                                                              tr.LAST_SAFE_POLICY)))
-    d = judge(100, [0.5, 0.0, 0.5, 0.5])   # anchor 1, candidate 2: rolled back
+    d = judge(100, [0.5, 0.0, 0.5, 0.5])     # anchor 1, candidate 2: rolled back
     assert d['rolled_back'] and (d['noise_falls'], d['noise_ref_falls']) == (2, 1)
-    assert calls == both + both[2:]
+    assert calls == both + noisy
     t.close()
-    # with backtracking: β = 1/2 passes the deterministic check, then the noisy one
+    # with backtracking: each point passes the deterministic check, then the noisy one
     t = Trainer(tiny(tmp_path / 'b', 0, resume=False, eval_every=10**9, rollback_unsafe=True,
                      rollback_noise_falls=1, rollback_backtrack=2))
-    judge(100, [0.5, 0.0])               # count 1
-    d = judge(200, [1.0, 1.0, 1.0, 0.5, 0.5, 0.5])   # θ: 4, β 1/2: 3 > 1 + 1; β 1/4: 2 kept
-    assert d['backtrack_beta'] == 0.25 and d['backtrack_noise_falls'] == 2
+    judge(100, [0.5, 0.0])
+    d = judge(200, [0.5, 0.0, 1.0, 1.0, 1.0, 0.5, 0.5, 0.5])   # anchor 1; θ 4, β 1/2 3 > 2
+    assert d['backtrack_beta'] == 0.25 and d['backtrack_noise_falls'] == 2    # β 1/4: 2
     assert (d['noise_falls'], d['noise_ref_falls']) == (4, 1)
-    d = judge(300, [1.0, 1.0] * 3)       # 4 > 2 + 1 (the kept point's count), β 1/2, 1/4 too
-    assert d['rolled_back'] and d['backtrack_beta'] == 0.0 and d['noise_ref_falls'] == 2
+    # θ falls deterministically: the anchor is measured before the first point
+    d = judge(300, [0.5, 0.5, 1.0, 1.0, 1.0, 0.5], det=[0.5])    # anchor 2; 4 > 3; 3 kept
+    assert d['backtrack_beta'] == 0.25 and d['backtrack_noise_falls'] == 3
+    assert d['noise_ref_falls'] == 2 and 'noise_falls' not in d
+    assert calls == both[:2] + noisy + both + both
     t.close()
     for bad in (-1, 1.5, True, 'x'):
         with pytest.raises(ValueError, match='rollback_noise_falls must be'):

@@ -174,16 +174,17 @@ class TrainConfig:
     (its RMS v_x on the evaluation seed). 0: off."""
     rollback_noise_falls: int | None = None
     """n ≥ 0 of `rollback_unsafe`: an actor that passes the deterministic judgement (and
-    `rollback_margin`) is also run with its own noise, actions drawn from π(·|s) with a
-    generator seeded by each seed, on the evaluation seed and every confirm seed; it is kept
-    only if it falls there in at most n more episodes than the last safe actor did on the
-    same episodes and noise (paired: same seeds, commands and draws), else it is rolled back
-    (or backtracked; each backtrack point is judged the same way). From scratch, the first
-    kept actor sets the count. Why: Cassie's actors fall in about 0.5 % of their
+    `rollback_margin`) is also run with its own noise, actions drawn from π(·|s), on the
+    evaluation seed and every confirm seed, and so is the last safe actor, with the same
+    draws (paired: same seeds, commands and noise; the draws are fresh at each evaluation,
+    seeded by the seed and the step count, so no actor is kept for a lucky count on draws
+    it is judged on again). It is kept only if it falls in at most n more of those episodes
+    than the last safe actor, else it is rolled back (or backtracked; each backtrack point
+    is judged the same way). With no safe actor yet the first safe one is kept. Why: Cassie's actors fall in about 0.5 % of their
     deterministic episodes, which a judgement of 80–160 episodes passes by luck (session
     41), but under their own noise they fall 3–10× as often, so the noisy count tells a
-    more fragile actor from its anchor with the same episodes. Costs one more evaluation per
-    seed for each actor that passes the rest. Logged as `noise_falls` (the evaluated
+    more fragile actor from its anchor with the same episodes. Costs two more evaluations
+    per seed for each actor that passes the rest. Logged as `noise_falls` (the evaluated
     actor's), `noise_ref_falls` (the last safe actor's) and `backtrack_noise_falls`.
     None: off (the deterministic judgement only)."""
     collector: str = 'local'

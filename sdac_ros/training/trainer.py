@@ -543,10 +543,12 @@ class Trainer:
         saved = [h.get('best_score', h['rms_vx']) for h in self.history if h.get('saved_best')]
         return min(saved, default=float('inf'))
 
-    def _evaluate(self, seed: int, noisy: dict[str, torch.Tensor] | None = None):
+    def _evaluate(self, seed: int, noisy: dict[str, torch.Tensor] | None = None,
+                  draw: int = 0):
         """The evaluation on `seed` of the agent's deterministic actor, or, given policy
-        tensors `noisy`, of that policy with its own noise: a ~ π(·|s) drawn by a generator
-        seeded by `seed`, the same draws for every policy judged there."""
+        tensors `noisy`, of that policy with its own noise: a ~ π(·|s) from a generator
+        seeded by (`seed`, `draw`), so every policy judged with the same draw gets the same
+        noise."""
         from sdac_ros.training import evaluate as ev   # module attribute: tests replace it
         if noisy is None:
             def act(o):
@@ -554,7 +556,9 @@ class Trainer:
         else:
             from sdac_ros.agent import Policy
             policy = Policy.from_tensors(noisy)
-            gen = torch.Generator().manual_seed(seed)
+            # (torch's CPU generator keeps 32 bits of a seed: mix both into 32)
+            mixed = np.random.SeedSequence([int(seed), int(draw)]).generate_state(1)[0]
+            gen = torch.Generator().manual_seed(int(mixed))
 
             def act(o):
                 return policy.act(o, deterministic=False, generator=gen)
@@ -565,30 +569,12 @@ class Trainer:
     def _noise_falls(self, seeds: list[int], tensors: dict[str, torch.Tensor] | None = None
                      ) -> int:
         """TrainConfig.rollback_noise_falls: episodes that fell over `seeds` with the
-        policy `tensors` (default: the agent's) run with its own noise."""
+        policy `tensors` (default: the agent's) run with its own noise, this evaluation's
+        draw (the step count: fresh noise for each judgement, the same for every policy in
+        it)."""
         tensors = self.agent.export_policy() if tensors is None else tensors
         return sum(round(r.fall_rate * r.episodes)
-                   for r in (self._evaluate(s, noisy=tensors) for s in seeds))
-
-    def _noise_ref(self, seeds: list[int], path: Path) -> int | None:
-        """The last safe actor's noisy fall count on `seeds`: from the newest evaluation row
-        that kept an actor or compared with one, else measured on the file at `path`
-        (None if there is none)."""
-        for h in reversed(self.history[:-1]):        # [-1] is the evaluation being judged
-            if h.get('rollback_seeds', seeds) != seeds:
-                break
-            if h.get('rollback_kept'):
-                kept = h.get('backtrack_noise_falls' if h.get('backtrack_beta')
-                             else 'noise_falls')
-                if kept is not None:
-                    return int(kept)
-                break                                # kept before the option was on
-            if h.get('noise_ref_falls') is not None:
-                return int(h['noise_ref_falls'])
-        if not path.is_file():
-            return None
-        from sdac_ros.agent import Policy
-        return self._noise_falls(seeds, Policy.from_file(path).tensors())
+                   for r in (self._evaluate(s, noisy=tensors, draw=self.steps) for s in seeds))
 
     def run_evaluation(self) -> dict[str, Any]:
         t0 = time.perf_counter()
@@ -655,11 +641,11 @@ class Trainer:
         within = safe and (margin is None or score <= ref + margin)
         noise_bound = math.inf                      # most noisy falls a kept actor may have
         if within and self.cfg.rollback_noise_falls is not None:
-            nref = self._noise_ref(seeds, path)
-            fields['noise_falls'] = self._noise_falls(seeds)
-            if nref is not None:
+            if path.is_file():                      # the last safe actor, on the same draws
+                nref = self._noise_falls(seeds, Policy.from_file(path).tensors())
                 fields['noise_ref_falls'] = nref
                 noise_bound = nref + self.cfg.rollback_noise_falls
+            fields['noise_falls'] = self._noise_falls(seeds)
             within = fields['noise_falls'] <= noise_bound
         if within:
             self._save_policy(path)
@@ -670,7 +656,7 @@ class Trainer:
         last = Policy.from_file(path)
         if self.cfg.rollback_backtrack:
             if self.cfg.rollback_noise_falls is not None and 'noise_ref_falls' not in fields:
-                nref = self._noise_ref(seeds, path)  # the evaluated actor did not get this far
+                nref = self._noise_falls(seeds, last.tensors())   # not measured above
                 fields['noise_ref_falls'] = nref
                 noise_bound = nref + self.cfg.rollback_noise_falls
             kept = self._backtrack(last.tensors(), seeds,
