@@ -639,8 +639,9 @@ class Trainer:
                   default=math.inf)
         fields: dict[str, Any] = {'rollback_score': score, 'rollback_seeds': seeds}
         within = safe and (margin is None or score <= ref + margin)
+        noisy = self.cfg.rollback_noise_falls is not None
         noise_bound = math.inf                      # most noisy falls a kept actor may have
-        if within and self.cfg.rollback_noise_falls is not None:
+        if within and noisy:
             if path.is_file():                      # the last safe actor, on the same draws
                 nref = self._noise_falls(seeds, Policy.from_file(path).tensors())
                 fields['noise_ref_falls'] = nref
@@ -655,14 +656,13 @@ class Trainer:
             return {**fields, 'rollback_kept': False, 'rolled_back': False}
         last = Policy.from_file(path)
         if self.cfg.rollback_backtrack:
-            if self.cfg.rollback_noise_falls is not None and 'noise_ref_falls' not in fields:
+            if noisy and 'noise_ref_falls' not in fields:
                 nref = self._noise_falls(seeds, last.tensors())   # not measured above
                 fields['noise_ref_falls'] = nref
                 noise_bound = nref + self.cfg.rollback_noise_falls
             kept = self._backtrack(last.tensors(), seeds,
                                    math.inf if margin is None else ref + margin,
-                                   noise_bound if self.cfg.rollback_noise_falls is not None
-                                   else None)
+                                   noise_bound if noisy else None)
             if kept is not None:
                 beta, kept_score, eval_rms, kept_falls = kept
                 self._save_policy(path)
