@@ -641,11 +641,11 @@ class Trainer:
         within = safe and (margin is None or score <= ref + margin)
         noisy = self.cfg.rollback_noise_falls is not None
         noise_bound = math.inf                      # most noisy falls a kept actor may have
+        if noisy and path.is_file() and (within or self.cfg.rollback_backtrack):
+            # the last safe actor's noisy falls, on this evaluation's draws
+            fields['noise_ref_falls'] = self._noise_falls(seeds, Policy.from_file(path).tensors())
+            noise_bound = fields['noise_ref_falls'] + self.cfg.rollback_noise_falls
         if within and noisy:
-            if path.is_file():                      # the last safe actor, on the same draws
-                nref = self._noise_falls(seeds, Policy.from_file(path).tensors())
-                fields['noise_ref_falls'] = nref
-                noise_bound = nref + self.cfg.rollback_noise_falls
             fields['noise_falls'] = self._noise_falls(seeds)
             within = fields['noise_falls'] <= noise_bound
         if within:
@@ -656,10 +656,6 @@ class Trainer:
             return {**fields, 'rollback_kept': False, 'rolled_back': False}
         last = Policy.from_file(path)
         if self.cfg.rollback_backtrack:
-            if noisy and 'noise_ref_falls' not in fields:
-                nref = self._noise_falls(seeds, last.tensors())   # not measured above
-                fields['noise_ref_falls'] = nref
-                noise_bound = nref + self.cfg.rollback_noise_falls
             kept = self._backtrack(last.tensors(), seeds,
                                    math.inf if margin is None else ref + margin,
                                    noise_bound if noisy else None)
